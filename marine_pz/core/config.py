@@ -1,0 +1,332 @@
+"""Configuration of the marine_pz world: one frozen dataclass per concern, composed into :class:`EnvConfig`.
+
+Every number of ``SPEC.md`` is a field default here, never a literal buried in the code. Each concern
+validates itself in ``__post_init__`` and raises :class:`ValueError` naming the field and the value; an
+unknown field name raises :class:`TypeError` naming it. Change a config with :func:`dataclasses.replace`
+or, for flat keyword arguments as the environments take them, with :meth:`EnvConfig.from_flat`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = [
+    "ColregConfig",
+    "DynamicsConfig",
+    "EnvConfig",
+    "EpisodeConfig",
+    "GridConfig",
+    "WorldConfig",
+]
+
+MOVER_BEHAVIORS = ("random", "constant", "policy")
+CELL_MAPPINGS = ("floor", "nearest")
+
+
+def _positive(obj: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a positive number, got {value!r}")
+
+
+def _non_negative(obj: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+
+
+def _count(obj: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+
+
+def _probability(obj: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+            raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}")
+
+
+def _weight(obj: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and -1.0 <= value <= 1.0):
+            raise ValueError(f"{name} must be a grid weight in [-1, 1], got {value!r}")
+
+
+def _choice(obj: Any, name: str, choices: tuple[str, ...]) -> None:
+    value = getattr(obj, name)
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """The arena and what lives in it (paper §4.1, Table 1; SPEC §2)."""
+
+    arena_size: float = 350.0
+    """Side of the square arena in metres; its edges are the walls."""
+    spawn_margin: float = 20.0
+    """Ships and goals spawn uniformly in [margin, size - margin]² (m)."""
+    n_agents: int = 1
+    """Number of learning ships, named ``ship_0``, ``ship_1``, ..."""
+    n_movers: int = 3
+    """Number of moving obstacles (non-agent ships)."""
+    n_static: int = 3
+    """Number of static point obstacles."""
+    hitbox_radius: float = 13.0
+    """Collision when the centre distance to an obstacle or ship is at most this (m)."""
+    goal_radius: float = 15.0
+    """Goal reached when its distance is at most this (m). Paper text: 15 m; its Table 1 swaps 13 and 15."""
+    mover_behavior: str = "random"
+    """Behaviour of spawned movers: ``random`` (paper), ``constant`` (steady course) or ``policy``."""
+    mover_speed_min: float = 1.0
+    """Lower bound of a spawned mover's uniform speed (m/s)."""
+    mover_speed_max: float = 5.0
+    """Upper bound of a spawned mover's uniform speed (m/s)."""
+    mover_rudder_change_prob: float = 0.05
+    """Per-step probability that a random mover draws a new rudder angle (paper: 5 %)."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "arena_size", "hitbox_radius", "goal_radius")
+        _non_negative(self, "spawn_margin", "mover_speed_min", "mover_speed_max")
+        _count(self, "n_agents", "n_movers", "n_static")
+        _probability(self, "mover_rudder_change_prob")
+        _choice(self, "mover_behavior", MOVER_BEHAVIORS)
+        if self.n_agents < 1:
+            raise ValueError(f"n_agents must be at least 1, got {self.n_agents!r}")
+        if 2 * self.spawn_margin >= self.arena_size:
+            raise ValueError(
+                f"spawn_margin must be less than half of arena_size, got {self.spawn_margin!r} "
+                f"for arena_size {self.arena_size!r}"
+            )
+        if self.mover_speed_min > self.mover_speed_max:
+            raise ValueError(
+                f"mover_speed_min must not exceed mover_speed_max, got "
+                f"{self.mover_speed_min!r} > {self.mover_speed_max!r}"
+            )
+
+
+@dataclass(frozen=True)
+class DynamicsConfig:
+    """First-order Nomoto ship dynamics and the discrete actions (paper §4.1, §5.1; SPEC §3)."""
+
+    nomoto_gain: float = 0.54
+    """Nomoto K (1/s): steady rate of turn per degree of rudder."""
+    nomoto_time_constant: float = 0.35
+    """Nomoto T (s): the rate of turn's time constant."""
+    dt: float = 1.0
+    """Length of one environment step (s)."""
+    speed_min: float = 1.0
+    """Lowest speed an agent can set (m/s)."""
+    speed_max: float = 5.0
+    """Highest speed an agent can set (m/s)."""
+    speed_step: float = 0.5
+    """Speed change of the accelerate / decelerate actions (m/s)."""
+    rudder_max: float = 20.0
+    """Rudder limit (deg); the rudder stays in [-rudder_max, rudder_max]."""
+    rudder_step: float = 5.0
+    """Rudder change of the port / starboard actions (deg)."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "nomoto_gain", "nomoto_time_constant", "dt", "speed_max", "rudder_max")
+        _non_negative(self, "speed_min", "speed_step", "rudder_step")
+        if self.speed_min > self.speed_max:
+            raise ValueError(
+                f"speed_min must not exceed speed_max, got {self.speed_min!r} > {self.speed_max!r}"
+            )
+
+    @property
+    def steady_turn_rate(self) -> float:
+        """Steady rate of turn at full rudder (deg/s): K·δ_max."""
+        return self.nomoto_gain * self.rudder_max
+
+
+@dataclass(frozen=True)
+class GridConfig:
+    """The collision grid and its weights (paper §3.1, Algorithms 1-3; SPEC §5)."""
+
+    horizon: float = 120.0
+    """Observation horizon r_h (m): only points at distance <= horizon count."""
+    cell_size: float = 15.0
+    """Side d_c of a grid square (m)."""
+    cell_mapping: str = "floor"
+    """``floor``: a point falls in the square that contains it (agrees with Algorithm 1);
+    ``nearest``: Algorithm 3's rounding to the nearest multiple of the cell size."""
+    goal_weight: float = 1.0
+    """Weight of the goal (or of the relative goal) point."""
+    relative_goal_fraction: float = 0.5
+    """A goal beyond the horizon is drawn at this fraction of the horizon along its bearing."""
+    wall_weight: float = -0.9
+    """Weight added once to every cell whose centre lies outside the arena."""
+    static_weight: float = -0.9
+    """Weight of a static obstacle."""
+    ship_weight: float = -0.8
+    """Weight of another ship's current position; also the scale of its predictions."""
+    prediction_horizon: float = 30.0
+    """Last prediction time (s)."""
+    prediction_interval: float = 3.0
+    """Predictions at n = interval, 2·interval, ... <= prediction_horizon (s); paper: n mod 3 = 0."""
+    cone_half_angle: float = 20.0
+    """The side rays of the prediction cone follow the target's heading ± this angle (deg)."""
+    prediction_decay: float = 0.85
+    """The i-th prediction point of a ray weighs ship_weight · decay**i."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "horizon", "cell_size", "prediction_horizon", "prediction_interval")
+        _non_negative(self, "cone_half_angle")
+        _probability(self, "relative_goal_fraction", "prediction_decay")
+        _weight(self, "goal_weight", "wall_weight", "static_weight", "ship_weight")
+        _choice(self, "cell_mapping", CELL_MAPPINGS)
+        if self.cell_size > 2 * self.horizon:
+            raise ValueError(
+                f"cell_size must not exceed the horizon's diameter, got {self.cell_size!r} "
+                f"for horizon {self.horizon!r}"
+            )
+        if self.prediction_interval > self.prediction_horizon:
+            raise ValueError(
+                f"prediction_interval must not exceed prediction_horizon, got "
+                f"{self.prediction_interval!r} > {self.prediction_horizon!r}"
+            )
+
+    @property
+    def n_predictions(self) -> int:
+        """Points per prediction ray (10 by default: n = 3, 6, ..., 30 s)."""
+        return int(math.floor(self.prediction_horizon / self.prediction_interval + 1e-9))
+
+    @property
+    def cells_per_side(self) -> int:
+        """Squares along one side of the bounding square of the horizon (16 by default)."""
+        return int(math.ceil(2 * self.horizon / self.cell_size - 1e-9))
+
+
+@dataclass(frozen=True)
+class ColregConfig:
+    """COLREG classification and its encoding in the grid (paper §3.2, Fig. 3-4; SPEC §6)."""
+
+    colregs: bool = True
+    """Encode the COLREGs in the grid (head-on and give-way change the prediction weights).
+    The classification itself is always computed and reported."""
+    head_on_tolerance: float = 20.0
+    """Head-on when the course difference is within this of reciprocal (deg). The paper's literal
+    ``|ψ1 - ψ2| + 20 ∈ [160, 200]`` is ``40`` here (a 140-180° difference)."""
+    give_way_bearing_max: float = 90.0
+    """Give-way when the target bears in [0, this] deg on the starboard bow and courses converge."""
+    overtaking_sector: float = 135.0
+    """The target's stern sector (deg, centred astern) an overtaking ship comes up from
+    (135° = more than 22.5° abaft the beam, COLREG Rule 13)."""
+    head_on_port_decay: float = 0.7
+    """Head-on: decay of the target's port-side ray (its heading - cone angle)."""
+    head_on_starboard_decay: float = 1.0
+    """Head-on: decay of the target's starboard-side ray (1 = undiminished danger)."""
+    give_way_decay: float = 1.0
+    """Give-way: decay of all three rays (1 = absolute danger ahead)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.colregs, bool):
+            raise ValueError(f"colregs must be a bool, got {self.colregs!r}")
+        _non_negative(self, "head_on_tolerance")
+        _probability(self, "head_on_port_decay", "head_on_starboard_decay", "give_way_decay")
+        if not 0 <= self.head_on_tolerance <= 180:
+            raise ValueError(f"head_on_tolerance must be in [0, 180], got {self.head_on_tolerance!r}")
+        if not 0 < self.give_way_bearing_max <= 180:
+            raise ValueError(
+                f"give_way_bearing_max must be in (0, 180], got {self.give_way_bearing_max!r}"
+            )
+        if not 0 < self.overtaking_sector < 360:
+            raise ValueError(f"overtaking_sector must be in (0, 360), got {self.overtaking_sector!r}")
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """Episode end and reward (paper §4.2, Eq. 4; SPEC §4)."""
+
+    max_steps: int = 300
+    """Truncation after this many steps (outcome ``timeout``)."""
+    goal_reward: float = 5.0
+    """Reward for reaching the goal."""
+    collision_reward: float = -1.0
+    """Reward for a wall, static-obstacle or ship collision."""
+    timeout_reward: float = 0.0
+    """Reward at truncation."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
+            raise ValueError(f"max_steps must be a positive integer, got {self.max_steps!r}")
+        for name in ("goal_reward", "collision_reward", "timeout_reward"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
+
+
+_SECTIONS: dict[str, type] = {
+    "world": WorldConfig,
+    "dynamics": DynamicsConfig,
+    "grid": GridConfig,
+    "colreg": ColregConfig,
+    "episode": EpisodeConfig,
+}
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """The whole environment configuration: one section per concern.
+
+    Flat field names are unique across sections, so environments take them as keyword arguments
+    (``n_agents=8``, ``horizon=150``, ``colregs=False``); see :meth:`from_flat`.
+    """
+
+    world: WorldConfig = field(default_factory=WorldConfig)
+    dynamics: DynamicsConfig = field(default_factory=DynamicsConfig)
+    grid: GridConfig = field(default_factory=GridConfig)
+    colreg: ColregConfig = field(default_factory=ColregConfig)
+    episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+
+    def __post_init__(self) -> None:
+        for name, cls in _SECTIONS.items():
+            if not isinstance(getattr(self, name), cls):
+                raise TypeError(f"EnvConfig.{name} must be a {cls.__name__}")
+
+    @staticmethod
+    def flat_fields() -> dict[str, str]:
+        """Map every flat field name to the section that holds it."""
+        return {f.name: section for section, cls in _SECTIONS.items() for f in dataclasses.fields(cls)}
+
+    @classmethod
+    def from_flat(cls, base: EnvConfig | None = None, **fields: Any) -> EnvConfig:
+        """Build a config from flat keyword arguments, starting from ``base`` (defaults if None).
+
+        Raises:
+            TypeError: a field name that no section has.
+            ValueError: a field value out of its range (raised by the section).
+        """
+        base = base if base is not None else cls()
+        owners = cls.flat_fields()
+        unknown = sorted(set(fields) - set(owners))
+        if unknown:
+            raise TypeError(
+                f"unknown config field(s) {', '.join(map(repr, unknown))}; valid fields: "
+                f"{', '.join(sorted(owners))}"
+            )
+        changes: dict[str, dict[str, Any]] = {}
+        for name, value in fields.items():
+            changes.setdefault(owners[name], {})[name] = value
+        return dataclasses.replace(
+            base,
+            **{section: dataclasses.replace(getattr(base, section), **kw) for section, kw in changes.items()},
+        )
+
+    def to_flat(self) -> dict[str, Any]:
+        """All fields as one flat dict (the inverse of :meth:`from_flat`)."""
+        return {
+            f.name: getattr(getattr(self, section), f.name)
+            for section, cls in _SECTIONS.items()
+            for f in dataclasses.fields(cls)
+        }

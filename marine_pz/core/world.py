@@ -1,0 +1,383 @@
+"""The batched simulator: E environments × N ships held as ``(E, N, ...)`` arrays (SPEC §2-4, §9).
+
+Ships come in three roles. The ``A`` agents and ``M`` movers are the *moving ships*, held together as
+``(E, A + M)`` arrays with the agents first; the ``S`` static obstacles are ``(E, S)`` positions. Agents
+are steered by actions; movers are ``random`` (paper: a new rudder angle with probability 0.05 per step),
+``constant`` (their rudder never changes) or ``policy`` (steered by actions given to :meth:`World.step`).
+
+One step (Δt = 1 s): agents apply their actions, random movers may draw a new rudder, every moving ship
+follows the Nomoto model and moves along its new heading, movers that leave the arena reappear on the
+opposite edge, and every live agent's episode-end conditions are checked in SPEC §4's order (wall, static,
+ship, goal, timeout). A finished agent leaves the world: it is no longer seen nor collided with.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from marine_pz.core import colregs
+from marine_pz.core.config import MOVER_BEHAVIORS, EnvConfig
+from marine_pz.core.dynamics import advance_position, apply_actions, nomoto_step
+from marine_pz.core.grid import GridLayout, build_grids
+from marine_pz.core.scenario import Scenario
+
+__all__ = ["OUTCOME_NAMES", "AUTO_RESET_MODES", "StepResult", "World"]
+
+OUTCOME_NAMES: tuple[str | None, ...] = (None, "wall", "static", "ship", "goal", "timeout")
+"""Outcome name of each integer code; 0 while a ship's episode goes on."""
+RUNNING, WALL, STATIC, SHIP, GOAL, TIMEOUT = range(6)
+AUTO_RESET_MODES = (None, "env", "ship")
+_RANDOM, _CONSTANT, _POLICY = (MOVER_BEHAVIORS.index(b) for b in ("random", "constant", "policy"))
+_MAX_SPAWN_TRIES = 10_000
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one :meth:`World.step` returns; every array is ``(E, A)`` unless noted."""
+
+    reward: np.ndarray
+    """float32 rewards of this step (0 for agents that had already finished)."""
+    terminated: np.ndarray
+    """bool, the agent's episode ended this step by wall, static, ship or goal."""
+    truncated: np.ndarray
+    """bool, the agent's episode ended this step by timeout."""
+    outcome: np.ndarray
+    """int8 outcome codes of this step (``OUTCOME_NAMES``), 0 where nothing ended."""
+    steps: np.ndarray
+    """int32, each agent's episode length at this step (before any auto-reset)."""
+    env_done: np.ndarray
+    """(E,) bool, no agent of the environment is left (before any auto-reset)."""
+
+
+class World:
+    """E environments of the marine_pz world, stepped together.
+
+    Args:
+        config: the environment config.
+        n_envs: number of environments E.
+        rng: the one random generator of the world (spawning, random movers, edge wrap).
+        scenario: if given, every reset starts from exactly this state; its counts and size must match the
+            config (see :meth:`marine_pz.core.scenario.Scenario.config_fields`).
+        auto_reset: ``None`` (finished environments stay finished until :meth:`reset`), ``"env"`` (an
+            environment is reset as soon as none of its agents is left) or ``"ship"`` (a finished agent is
+            respawned at once with a new start and goal; random worlds only).
+    """
+
+    def __init__(
+        self,
+        config: EnvConfig,
+        n_envs: int = 1,
+        *,
+        rng: np.random.Generator | None = None,
+        scenario: Scenario | None = None,
+        auto_reset: str | None = None,
+    ) -> None:
+        if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
+            raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
+        if auto_reset not in AUTO_RESET_MODES:
+            raise ValueError(f"auto_reset must be one of {AUTO_RESET_MODES}, got {auto_reset!r}")
+        if scenario is not None:
+            fixed = scenario.config_fields()
+            flat = config.to_flat()
+            clash = {k: (flat[k], v) for k, v in fixed.items() if flat[k] != v}
+            if clash:
+                raise ValueError(f"config does not match the scenario: {clash} (config, scenario)")
+            if auto_reset == "ship":
+                raise ValueError("auto_reset='ship' respawns ships at random and cannot be used with a scenario")
+        self.config = config
+        self.n_envs = E = int(n_envs)
+        self.rng = rng if rng is not None else np.random.default_rng()
+        self.scenario = scenario
+        self.auto_reset = auto_reset
+        self.layout = GridLayout.from_config(config)
+        w = config.world
+        self.n_agents, self.n_movers, self.n_static = A, M, S = w.n_agents, w.n_movers, w.n_static
+        behaviors = scenario.mover_behavior if scenario is not None else (w.mover_behavior,) * M
+        self.mover_behavior = np.array([MOVER_BEHAVIORS.index(b) for b in behaviors], dtype=np.int8)  # (M,)
+        self.n_policy_movers = int(np.sum(self.mover_behavior == _POLICY))
+        self.agent_names = tuple(f"ship_{i}" for i in range(A))
+        self.mover_names = tuple(f"mover_{j}" for j in range(M))
+
+        N = A + M
+        self.x = np.zeros((E, N))  # m, east
+        self.y = np.zeros((E, N))  # m, north
+        self.heading = np.zeros((E, N))  # deg, nautical
+        self.speed = np.zeros((E, N))  # m/s
+        self.rudder = np.zeros((E, N))  # deg, starboard positive
+        self.rate = np.zeros((E, N))  # deg/s, rate of turn
+        self.goal_x = np.zeros((E, A))  # m
+        self.goal_y = np.zeros((E, A))  # m
+        self.static_x = np.zeros((E, S))  # m
+        self.static_y = np.zeros((E, S))  # m
+        self.alive = np.zeros((E, A), dtype=bool)
+        self.steps = np.zeros((E, A), dtype=np.int32)  # steps of each agent's current episode
+        self.outcome = np.zeros((E, A), dtype=np.int8)  # final outcome of each agent's episode
+        self.classes = np.zeros((E, A, N), dtype=np.int8)  # COLREG code of each (agent, moving ship) pair
+        self.in_horizon = np.zeros((E, A, N), dtype=bool)
+        self._eye = np.eye(A, N, dtype=bool)  # agent i is moving ship i
+
+    # ------------------------------------------------------------------ spawning
+    def reset(self, env_mask: np.ndarray | None = None) -> None:
+        """Start new episodes in the environments selected by ``env_mask`` ((E,) bool; all if None)."""
+        idx = np.arange(self.n_envs) if env_mask is None else np.flatnonzero(env_mask)
+        if idx.size == 0:
+            return
+        if self.scenario is not None:
+            self._place_scenario(idx)
+        else:
+            self._spawn_random(idx)
+        self.rate[idx] = 0.0
+        self.alive[idx] = True
+        self.steps[idx] = 0
+        self.outcome[idx] = RUNNING
+
+    def _place_scenario(self, idx: np.ndarray) -> None:
+        sc, A = self.scenario, self.n_agents
+        state = np.concatenate([sc.agent_state, sc.mover_state])  # (N, 5)
+        for k, arr in enumerate((self.x, self.y, self.heading, self.speed, self.rudder)):
+            arr[idx] = state[:, k]
+        self.goal_x[idx], self.goal_y[idx] = sc.agent_goal[:, 0], sc.agent_goal[:, 1]
+        self.static_x[idx], self.static_y[idx] = sc.static_xy[:, 0], sc.static_xy[:, 1]
+        assert state.shape[0] == A + self.n_movers
+
+    def _uniform_xy(self, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        w = self.config.world
+        lo, hi = w.spawn_margin, w.arena_size - w.spawn_margin
+        return self.rng.uniform(lo, hi, shape), self.rng.uniform(lo, hi, shape)
+
+    def _agent_speeds(self, shape: tuple[int, ...]) -> np.ndarray:
+        d = self.config.dynamics
+        if d.speed_step <= 0:
+            return self.rng.uniform(d.speed_min, d.speed_max, shape)
+        levels = int(np.floor((d.speed_max - d.speed_min) / d.speed_step + 1e-9)) + 1
+        return d.speed_min + d.speed_step * self.rng.integers(0, levels, shape)
+
+    def _spawn_random(self, idx: np.ndarray) -> None:
+        A, M, S = self.n_agents, self.n_movers, self.n_static
+        w, rmax = self.config.world, self.config.dynamics.rudder_max
+        pending = idx
+        for _ in range(_MAX_SPAWN_TRIES):
+            B = pending.size
+            ax, ay = self._uniform_xy((B, A))
+            gx, gy = self._uniform_xy((B, A))
+            mx, my = self._uniform_xy((B, M))
+            sx, sy = self._uniform_xy((B, S))
+            x, y = np.concatenate([ax, mx], 1), np.concatenate([ay, my], 1)
+            bad = self._spawn_conflicts(ax, ay, gx, gy, x, y, sx, sy, np.ones((B, A + M), dtype=bool))
+            ok = pending[~bad]
+            self.x[ok], self.y[ok] = x[~bad], y[~bad]
+            self.goal_x[ok], self.goal_y[ok] = gx[~bad], gy[~bad]
+            self.static_x[ok], self.static_y[ok] = sx[~bad], sy[~bad]
+            n_ok = ok.size
+            self.heading[ok] = self.rng.uniform(0.0, 360.0, (n_ok, A + M))
+            self.speed[ok, :A] = self._agent_speeds((n_ok, A))
+            self.speed[ok, A:] = self.rng.uniform(w.mover_speed_min, w.mover_speed_max, (n_ok, M))
+            self.rudder[ok, :A] = 0.0
+            random_mover = self.mover_behavior == _RANDOM
+            self.rudder[ok, A:] = np.where(random_mover, self.rng.uniform(-rmax, rmax, (n_ok, M)), 0.0)
+            pending = pending[bad]
+            if pending.size == 0:
+                return
+        raise RuntimeError(
+            f"could not spawn a valid episode in {_MAX_SPAWN_TRIES} tries: the world is too dense for its arena"
+        )
+
+    def _spawn_conflicts(self, ax, ay, gx, gy, x, y, sx, sy, present) -> np.ndarray:
+        """(B,) bool: some agent starts inside a hitbox or within its goal radius.
+
+        ``ax, ay, gx, gy`` (B, A) agents and goals; ``x, y`` (B, N) moving ships with ``present`` (B, N)
+        saying which count; ``sx, sy`` (B, S) statics.
+        """
+        w = self.config.world
+        r2 = w.hitbox_radius**2
+        to_static = (ax[..., None] - sx[:, None, :]) ** 2 + (ay[..., None] - sy[:, None, :]) ** 2
+        to_ship = (ax[..., None] - x[:, None, :]) ** 2 + (ay[..., None] - y[:, None, :]) ** 2
+        to_ship = np.where(self._eye | ~present[:, None, :], np.inf, to_ship)
+        to_goal = (ax - gx) ** 2 + (ay - gy) ** 2
+        return (
+            (to_static <= r2).any(axis=(1, 2))
+            | (to_ship <= r2).any(axis=(1, 2))
+            | (to_goal <= w.goal_radius**2).any(axis=1)
+        )
+
+    def _respawn_agents(self, mask: np.ndarray) -> None:
+        """Give the agents selected by ``mask`` ((E, A) bool) a new random start and goal, one index at a time."""
+        for a in np.flatnonzero(mask.any(axis=0)):
+            pending = np.flatnonzero(mask[:, a])
+            for _ in range(_MAX_SPAWN_TRIES):
+                B = pending.size
+                ax, ay = self._uniform_xy((B, 1))
+                gx, gy = self._uniform_xy((B, 1))
+                present = np.concatenate([self.alive[pending], np.ones((B, self.n_movers), bool)], 1)
+                present[:, a] = False
+                eye = self._eye
+                self._eye = eye[a : a + 1]
+                try:
+                    bad = self._spawn_conflicts(
+                        ax, ay, gx, gy, self.x[pending], self.y[pending],
+                        self.static_x[pending], self.static_y[pending], present,
+                    )
+                finally:
+                    self._eye = eye
+                ok = pending[~bad]
+                self.x[ok, a], self.y[ok, a] = ax[~bad, 0], ay[~bad, 0]
+                self.goal_x[ok, a], self.goal_y[ok, a] = gx[~bad, 0], gy[~bad, 0]
+                self.heading[ok, a] = self.rng.uniform(0.0, 360.0, ok.size)
+                self.speed[ok, a] = self._agent_speeds((ok.size,))
+                self.rudder[ok, a] = 0.0
+                self.rate[ok, a] = 0.0
+                self.alive[ok, a] = True
+                self.steps[ok, a] = 0
+                self.outcome[ok, a] = RUNNING
+                pending = pending[bad]
+                if pending.size == 0:
+                    break
+            else:
+                raise RuntimeError(f"could not respawn agent {a} in {_MAX_SPAWN_TRIES} tries: the world is too dense")
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, actions: np.ndarray, mover_actions: np.ndarray | None = None) -> StepResult:
+        """Advance every environment by one step.
+
+        Args:
+            actions: ``(E, A)`` integer actions in [0, 5); entries of finished agents are ignored.
+            mover_actions: ``(E, P)`` actions of the P ``policy`` movers, in mover order; required iff P > 0.
+
+        Returns:
+            The :class:`StepResult` of this step. With ``auto_reset`` on, finished environments (or ships)
+            have already started anew when this returns.
+        """
+        E, A, M = self.n_envs, self.n_agents, self.n_movers
+        actions = _check_actions(actions, (E, A), "actions")
+        d, w, ep = self.config.dynamics, self.config.world, self.config.episode
+        alive = self.alive
+        self.steps += alive
+
+        speed, rudder = apply_actions(self.speed[:, :A], self.rudder[:, :A], actions, d)
+        self.speed[:, :A] = np.where(alive, speed, self.speed[:, :A])
+        self.rudder[:, :A] = np.where(alive, rudder, self.rudder[:, :A])
+        if M:
+            change = (self.rng.random((E, M)) < w.mover_rudder_change_prob) & (self.mover_behavior == _RANDOM)
+            new_rudder = self.rng.uniform(-d.rudder_max, d.rudder_max, (E, M))
+            self.rudder[:, A:] = np.where(change, new_rudder, self.rudder[:, A:])
+        if self.n_policy_movers:
+            if mover_actions is None:
+                raise ValueError(f"this world has {self.n_policy_movers} policy movers: pass mover_actions")
+            cols = A + np.flatnonzero(self.mover_behavior == _POLICY)
+            mover_actions = _check_actions(mover_actions, (E, cols.size), "mover_actions")
+            self.speed[:, cols], self.rudder[:, cols] = apply_actions(
+                self.speed[:, cols], self.rudder[:, cols], mover_actions, d
+            )
+        elif mover_actions is not None and np.size(mover_actions):
+            raise ValueError("mover_actions given, but this world has no policy movers")
+
+        moving = np.concatenate([alive, np.ones((E, M), dtype=bool)], axis=1)  # finished agents stay put
+        heading, rate = nomoto_step(self.heading, self.rate, self.rudder, d)
+        x, y = advance_position(self.x, self.y, heading, self.speed, d.dt)
+        self.heading = np.where(moving, heading, self.heading)
+        self.rate = np.where(moving, rate, self.rate)
+        self.x = np.where(moving, x, self.x)
+        self.y = np.where(moving, y, self.y)
+        if M:
+            self._wrap_movers()
+
+        outcome = self._check_outcomes(alive)
+        reward = np.zeros((E, A), dtype=np.float32)
+        reward[(outcome >= WALL) & (outcome <= SHIP)] = ep.collision_reward
+        reward[outcome == GOAL] = ep.goal_reward
+        reward[outcome == TIMEOUT] = ep.timeout_reward
+        ended = outcome != RUNNING
+        self.outcome[ended] = outcome[ended]
+        self.alive = alive & ~ended
+        result = StepResult(
+            reward=reward,
+            terminated=ended & (outcome != TIMEOUT),
+            truncated=outcome == TIMEOUT,
+            outcome=outcome,
+            steps=self.steps.copy(),
+            env_done=~self.alive.any(axis=1),
+        )
+        if self.auto_reset == "env":
+            self.reset(result.env_done)
+        elif self.auto_reset == "ship" and ended.any():
+            self._respawn_agents(ended)
+        return result
+
+    def _wrap_movers(self) -> None:
+        """A mover that leaves the arena reappears at a random point of the opposite edge (paper §4.1)."""
+        size, A = self.config.world.arena_size, self.n_agents
+        for coord, other in ((self.x, self.y), (self.y, self.x)):
+            sub, oth = coord[:, A:], other[:, A:]
+            low, high = sub < 0.0, sub > size
+            out = low | high
+            if out.any():
+                sub[low], sub[high] = size, 0.0
+                oth[out] = self.rng.uniform(0.0, size, int(out.sum()))
+
+    def _check_outcomes(self, alive: np.ndarray) -> np.ndarray:
+        """(E, A) int8 outcome of each live agent after the move, in SPEC §4's order (safety first)."""
+        w, A = self.config.world, self.n_agents
+        ax, ay = self.x[:, :A], self.y[:, :A]
+        size, r2 = w.arena_size, w.hitbox_radius**2
+        wall = (ax < 0.0) | (ax > size) | (ay < 0.0) | (ay > size)
+        static = (((ax[..., None] - self.static_x[:, None]) ** 2 + (ay[..., None] - self.static_y[:, None]) ** 2) <= r2).any(-1)
+        others = np.concatenate([alive, np.ones((self.n_envs, self.n_movers), dtype=bool)], axis=1)
+        near = ((ax[..., None] - self.x[:, None]) ** 2 + (ay[..., None] - self.y[:, None]) ** 2) <= r2
+        ship = (near & others[:, None, :] & ~self._eye).any(-1)
+        goal = (ax - self.goal_x) ** 2 + (ay - self.goal_y) ** 2 <= w.goal_radius**2
+        timeout = self.steps >= self.config.episode.max_steps
+        outcome = np.select([wall, static, ship, goal, timeout], [WALL, STATIC, SHIP, GOAL, TIMEOUT], RUNNING)
+        return np.where(alive, outcome, RUNNING).astype(np.int8)
+
+    # ------------------------------------------------------------------ observing
+    def observe(self) -> np.ndarray:
+        """The collision grid of every agent, and the COLREG class of every pair (kept in ``classes``).
+
+        Returns:
+            ``(E, A, C)`` float32 grids (all zero for finished agents).
+        """
+        A = self.n_agents
+        cfg = self.config
+        moving = np.concatenate([self.alive, np.ones((self.n_envs, self.n_movers), dtype=bool)], axis=1)
+        visible = moving[:, None, :] & ~self._eye & self.alive[..., None]  # (E, A, N)
+        ox, oy = self.x[:, :A, None], self.y[:, :A, None]
+        dx, dy = self.x[:, None, :] - ox, self.y[:, None, :] - oy
+        codes = colregs.classify_batch(
+            dx, dy,
+            self.heading[:, :A, None], self.speed[:, :A, None],
+            self.heading[:, None, :], self.speed[:, None, :],
+            cfg.colreg, cfg.grid.horizon,
+        )
+        self.classes = np.where(visible, codes, colregs.NONE).astype(np.int8)
+        self.in_horizon = visible & (dx * dx + dy * dy <= cfg.grid.horizon**2)
+        return build_grids(
+            self.layout,
+            own_x=self.x[:, :A], own_y=self.y[:, :A], own_heading=self.heading[:, :A],
+            goal_x=self.goal_x, goal_y=self.goal_y,
+            static_x=self.static_x, static_y=self.static_y,
+            ship_x=self.x, ship_y=self.y, ship_heading=self.heading, ship_speed=self.speed,
+            ship_visible=visible, ship_class=self.classes,
+            observer_active=self.alive,
+        )
+
+    @property
+    def ship_names(self) -> tuple[str, ...]:
+        """Names of the moving ships, agents first: ``ship_i`` then ``mover_j``."""
+        return self.agent_names + self.mover_names
+
+
+def _check_actions(actions: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
+    arr = np.asarray(actions)
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
+    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+        as_int = arr.astype(np.int64)
+        if not np.array_equal(as_int, arr):
+            raise ValueError(f"{name} must be integers in [0, 5), got {arr.ravel()[:8]}")
+        arr = as_int
+    if arr.size and (arr.min() < 0 or arr.max() >= 5):
+        bad = arr[(arr < 0) | (arr >= 5)]
+        raise ValueError(f"{name} must be integers in [0, 5), got {bad.ravel()[:8].tolist()}")
+    return arr

@@ -1,0 +1,5 @@
+"""The environment layer: thin adapters over the batched core."""
+
+from marine_pz.envs.parallel import MarineParallelEnv
+
+__all__ = ["MarineParallelEnv"]

@@ -1,0 +1,260 @@
+"""The PettingZoo ParallelEnv over the batched core (one environment of it)."""
+
+from __future__ import annotations
+
+from os import PathLike
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from marine_pz.core.colregs import CLASS_NAMES
+from marine_pz.core.config import EnvConfig
+from marine_pz.core.scenario import Scenario, load_scenario
+from marine_pz.core.world import OUTCOME_NAMES, World
+
+__all__ = ["MarineParallelEnv", "make_world_config"]
+
+_SCENARIO_FIELDS = ("arena_size", "n_agents", "n_movers", "n_static")
+
+
+def make_world_config(
+    scenario: Scenario | dict | str | PathLike | None, config: EnvConfig | None, fields: dict[str, Any]
+) -> tuple[EnvConfig, Scenario | None]:
+    """Resolve flat config fields and an optional scenario into one config and a validated scenario.
+
+    A scenario fixes the arena size and the ship counts; passing one of those fields with another value
+    alongside a scenario is an error, not a silent override.
+    """
+    config = EnvConfig.from_flat(base=config, **fields)
+    if scenario is None:
+        return config, None
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario, config)
+    fixed = scenario.config_fields()
+    clash = {k: (fields[k], fixed[k]) for k in _SCENARIO_FIELDS if k in fields and fields[k] != fixed[k]}
+    if clash:
+        raise ValueError(f"config field(s) contradict the scenario (given, scenario): {clash}")
+    return EnvConfig.from_flat(base=config, **fixed), scenario
+
+
+class MarineParallelEnv(ParallelEnv):
+    """Ships navigating to their goals among static obstacles and moving traffic, observing collision grids.
+
+    The world of Teitgen et al. (Ocean Engineering 2023): a square arena with walls, static point obstacles,
+    moving ships and, here, any number of learning ships (agents), each with its own start and goal.
+
+    ## Action Space
+    ``Discrete(5)`` for every agent:
+
+    | action | meaning |
+    | --- | --- |
+    | 0 | keep speed and rudder |
+    | 1 | accelerate by ``speed_step`` (0.5 m/s), speed clipped to [1, 5] m/s |
+    | 2 | decelerate by ``speed_step`` |
+    | 3 | rudder to port by ``rudder_step`` (-5°), rudder clipped to [-20°, 20°] |
+    | 4 | rudder to starboard by ``rudder_step`` (+5°) |
+
+    ## Observation Space
+    ``Box(-1, 1, (208,), float32)``: the agent's collision grid at this step (stack 4 of them, e.g. with
+    SuperSuit's ``frame_stack_v1``, for the paper's 832-value input). Cell ``k`` is the square whose centre
+    is ``marine_pz.core.grid.cell_centers()[k]`` in the ego frame (x to starboard, y ahead, metres):
+    squares of 15 m, ordered by x (outer) then y (inner), kept when their centre lies inside the 120 m
+    horizon. A cell holds the mean of the weights that fall in it, 0 when empty:
+
+    | item | weight |
+    | --- | --- |
+    | goal (or the relative goal at 60 m along its bearing, when beyond the horizon) | +1.0 |
+    | a wall: cell centre outside the arena | -0.9 |
+    | static obstacle | -0.9 |
+    | other ship (agent or mover) | -0.8 |
+    | the i-th prediction of a ship on each of 3 rays (ψ, ψ±20°), n = 3, 6, ..., 30 s | -0.8·0.85^i |
+
+    With ``colregs=True`` a head-on target's port-side ray weighs -0.8·0.7^i and its starboard-side ray -0.8,
+    and a target the agent must give way to weighs -0.8 on all three rays (SPEC §6).
+
+    ## Rewards
+    Only at the end of an agent's episode: +5 at the goal, -1 for a wall, static-obstacle or ship collision,
+    0 at the timeout; 0 on every other step (no reward shaping, paper Eq. 4).
+
+    ## Starting State
+    Random worlds: starts and goals uniform in [20, size-20]², headings uniform, speeds uniform over
+    {1, 1.5, ..., 5} m/s, rudder 0; movers with uniform heading, speed in [1, 5] m/s and rudder in
+    [-20°, 20°]; resampled until no agent starts inside a hitbox or within its goal radius. With a
+    ``scenario``, every reset starts from exactly its state (the seed then only drives random movers).
+
+    ## Episode End
+    Per agent, checked after every step in this order: leaving the arena (``wall``), a static obstacle within
+    13 m (``static``), another ship within 13 m (``ship``, both ships if both are agents) — terminations —
+    then the goal within 15 m (``goal``, termination) and the 300th step (``timeout``, truncation). A finished
+    agent leaves ``env.agents`` and the world; the episode ends when no agent is left.
+
+    ## Infos
+    ``infos[agent]``: ``x``, ``y`` (m), ``heading`` (deg), ``speed`` (m/s), ``rudder`` (deg), ``outcome``
+    (``None`` until the agent's episode ends, then ``goal``, ``wall``, ``static``, ``ship`` or ``timeout``),
+    ``steps`` (the agent's episode length so far) and ``colregs``: the COLREG class (``head_on``,
+    ``overtaking``, ``give_way``, ``stand_on`` or ``None``) of every other ship within the horizon, by name
+    (``ship_i`` for agents, ``mover_j`` for movers).
+
+    ## Arguments
+    ``marine_pz.parallel_env(scenario=None, render_mode=None, **config_fields)``. ``scenario``: a dict or the
+    path of a JSON file (see ``marine_pz.core.scenario``). ``render_mode``: ``"rgb_array"`` or ``"human"``.
+    Config fields (flat keyword arguments, defaults from SPEC; see ``marine_pz.core.config``):
+
+    | field | default | unit | meaning |
+    | --- | --- | --- | --- |
+    | n_agents | 1 | | learning ships ``ship_0 ...`` |
+    | n_movers | 3 | | moving obstacles |
+    | n_static | 3 | | static obstacles |
+    | arena_size | 350 | m | side of the square arena |
+    | spawn_margin | 20 | m | starts and goals spawn in [margin, size-margin]² |
+    | hitbox_radius | 13 | m | collision distance |
+    | goal_radius | 15 | m | goal distance (paper text; its Table 1 swaps 13/15) |
+    | mover_behavior | random | | ``random``, ``constant`` or ``policy`` |
+    | mover_speed_min, mover_speed_max | 1, 5 | m/s | spawned mover speeds |
+    | mover_rudder_change_prob | 0.05 | | random movers' chance of a new rudder per step |
+    | nomoto_gain, nomoto_time_constant | 0.54, 0.35 | 1/s, s | Nomoto K and T |
+    | dt | 1 | s | step length |
+    | speed_min, speed_max, speed_step | 1, 5, 0.5 | m/s | speed bounds and action step |
+    | rudder_max, rudder_step | 20, 5 | deg | rudder bound and action step |
+    | horizon | 120 | m | observation horizon |
+    | cell_size | 15 | m | grid square side |
+    | cell_mapping | floor | | ``floor`` (Algorithm 1's squares) or ``nearest`` (Algorithm 3's rounding) |
+    | goal_weight, relative_goal_fraction | 1.0, 0.5 | | goal weight; relative goal at this fraction of the horizon |
+    | wall_weight, static_weight, ship_weight | -0.9, -0.9, -0.8 | | grid weights |
+    | prediction_horizon, prediction_interval | 30, 3 | s | prediction times |
+    | cone_half_angle | 20 | deg | side rays of the prediction cone |
+    | prediction_decay | 0.85 | | f(i) = decay^i |
+    | colregs | True | | encode the COLREGs in the grid |
+    | head_on_tolerance | 20 | deg | head-on when within this of reciprocal |
+    | give_way_bearing_max | 90 | deg | give-way sector on the starboard bow |
+    | overtaking_sector | 135 | deg | stern sector of an overtaken ship |
+    | head_on_port_decay, head_on_starboard_decay, give_way_decay | 0.7, 1.0, 1.0 | | COLREG ray decays |
+    | max_steps | 300 | steps | truncation |
+    | goal_reward, collision_reward, timeout_reward | 5, -1, 0 | | rewards |
+
+    An unknown field raises ``TypeError`` naming it; an invalid value raises ``ValueError`` naming the field.
+
+    ## Version History
+    * v0: first release.
+    """
+
+    metadata = {
+        "name": "marine_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        scenario: Scenario | dict | str | PathLike | None = None,
+        render_mode: str | None = None,
+        config: EnvConfig | None = None,
+        **config_fields: Any,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.config, self.scenario = make_world_config(scenario, config, config_fields)
+        self.render_mode = render_mode
+        self._rng = np.random.default_rng()
+        self.world = World(self.config, 1, rng=self._rng, scenario=self.scenario)
+        self.possible_agents = list(self.world.agent_names)
+        self.agents: list[str] = []
+        self._index = {name: i for i, name in enumerate(self.possible_agents)}
+        n_cells = self.world.layout.n_cells
+        self._obs_space = spaces.Box(-1.0, 1.0, (n_cells,), np.float32)
+        self._act_space = spaces.Discrete(5)
+        self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
+        self.action_spaces = {a: self._act_space for a in self.possible_agents}
+        self._grids = np.zeros((1, len(self.possible_agents), n_cells), dtype=np.float32)
+        self._renderer = None
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        self._check_agent(agent)
+        return self._obs_space
+
+    def action_space(self, agent: str) -> spaces.Discrete:
+        self._check_agent(agent)
+        return self._act_space
+
+    def _check_agent(self, agent: str) -> int:
+        try:
+            return self._index[agent]
+        except (KeyError, TypeError):
+            raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents}") from None
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+            self.world.rng = self._rng
+        self.world.reset()
+        self.agents = list(self.possible_agents)
+        self._grids = self.world.observe()
+        obs = {a: self._grids[0, i] for i, a in enumerate(self.agents)}
+        return obs, self._infos(self.agents)
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("step() called with no live agent: call reset() first")
+        for agent in actions:
+            if self._check_agent(agent) is not None and agent not in self.agents:
+                raise ValueError(f"agent {agent!r} has already finished its episode; it takes no action")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"no action for live agent(s) {missing}")
+        act = np.zeros((1, len(self.possible_agents)), dtype=np.int64)
+        for agent, action in actions.items():
+            value = np.asarray(action)
+            if value.size != 1 or not np.issubdtype(value.dtype, np.integer) or not 0 <= int(value) < 5:
+                raise ValueError(f"action for {agent!r} must be an integer in [0, 5), got {action!r}")
+            act[0, self._index[agent]] = int(value)
+        result = self.world.step(act)
+        self._grids = self.world.observe()
+        acting = self.agents
+        obs = {a: self._grids[0, self._index[a]] for a in acting}
+        rewards = {a: float(result.reward[0, self._index[a]]) for a in acting}
+        terminations = {a: bool(result.terminated[0, self._index[a]]) for a in acting}
+        truncations = {a: bool(result.truncated[0, self._index[a]]) for a in acting}
+        infos = self._infos(acting)
+        self.agents = [a for a in acting if self.world.alive[0, self._index[a]]]
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terminations, truncations, infos
+
+    def _infos(self, agents: list[str]) -> dict[str, dict[str, Any]]:
+        w = self.world
+        names = w.ship_names
+        infos = {}
+        for a in agents:
+            i = self._index[a]
+            seen = np.flatnonzero(w.in_horizon[0, i])
+            infos[a] = {
+                "x": float(w.x[0, i]),
+                "y": float(w.y[0, i]),
+                "heading": float(w.heading[0, i]),
+                "speed": float(w.speed[0, i]),
+                "rudder": float(w.rudder[0, i]),
+                "steps": int(w.steps[0, i]),
+                "outcome": OUTCOME_NAMES[w.outcome[0, i]],
+                "colregs": {names[j]: CLASS_NAMES[w.classes[0, i, j]] for j in seen},
+            }
+        return infos
+
+    def render(self):
+        if self.render_mode is None:
+            import gymnasium
+
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        from marine_pz.envs.render import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.world, self.render_mode, fps=self.metadata["render_fps"])
+        return self._renderer.render(self._grids[0])
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
