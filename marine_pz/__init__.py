@@ -9,7 +9,7 @@ from marine_pz.core.config import EnvConfig
 from marine_pz.core.scenario import Scenario, load_scenario
 
 __version__ = "0.1.0"
-__all__ = ["EnvConfig", "Scenario", "env", "load_scenario", "parallel_env", "__version__"]
+__all__ = ["EnvConfig", "Scenario", "__version__", "env", "load_scenario", "parallel_env"]
 
 
 def parallel_env(

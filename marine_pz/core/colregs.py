@@ -46,6 +46,7 @@ CLASS_NAMES: tuple[str | None, ...] = (None, "head_on", "overtaking", "give_way"
 """Class name of each integer code."""
 
 _EPS = 1e-9
+_ANGLE_TOL = 1e-6  # deg
 
 
 def wrap180(angle: np.ndarray) -> np.ndarray:
@@ -66,6 +67,8 @@ def classify_batch(
     """Classify many (observer, target) pairs at once.
 
     All arrays broadcast together, e.g. ``(E, A, N)`` pairs of E environments × A observers × N targets.
+    Angles are compared with a tolerance of 1e-6 degrees, so that a boundary (a bearing of exactly 90°, a
+    course difference of exactly 160°) is inside its class whatever the rounding of the trigonometry.
 
     Args:
         dx, dy: target position minus own position, world frame (m).
@@ -77,39 +80,40 @@ def classify_batch(
     Returns:
         int8 codes (``NONE``, ``HEAD_ON``, ``OVERTAKING``, ``GIVE_WAY``, ``STAND_ON``), the broadcast shape.
     """
+    # The target in the observer's ego frame (x to starboard, y ahead) and its course relative to the bow.
     own_rad = np.deg2rad(own_heading)
-    tgt_rad = np.deg2rad(target_heading)
-    ux, uy = np.sin(own_rad), np.cos(own_rad)  # own course, unit vector
-    wx, wy = np.sin(tgt_rad), np.cos(tgt_rad)  # target course, unit vector
-
-    bearing = np.rad2deg(np.arctan2(dx, dy))  # true bearing of the target from the observer
-    beta = wrap180(bearing - own_heading)
-    beta_from_target = wrap180(bearing + 180.0 - target_heading)  # own ship as the target sees it
+    cos_h, sin_h = np.cos(own_rad), np.sin(own_rad)
+    ex = dx * cos_h - dy * sin_h
+    ey = dx * sin_h + dy * cos_h
+    beta = np.degrees(np.arctan2(ex, ey))  # relative bearing, (-180, 180]
     d_psi = wrap180(target_heading - own_heading)
-    ahead = dx * ux + dy * uy > 0.0  # ego y > 0
-    stern_limit = 180.0 - 0.5 * cfg.overtaking_sector
+    phi = np.deg2rad(d_psi)
+    wx, wy = np.sin(phi), np.cos(phi)  # the target's course, ego frame
+    r = np.hypot(ex, ey)
+    stern_cos = np.cos(np.deg2rad(180.0 - 0.5 * cfg.overtaking_sector))  # cos of the stern sector's edge
 
-    head_on = (np.abs(d_psi) >= 180.0 - cfg.head_on_tolerance) & ahead
-    overtaking = (np.abs(beta_from_target) > stern_limit) & (own_speed > target_speed)
-    overtaken = (np.abs(beta) > stern_limit) & (target_speed > own_speed)
+    head_on = (np.abs(d_psi) >= 180.0 - cfg.head_on_tolerance - _ANGLE_TOL) & (ey > 0.0)
+    # Own ship inside the target's stern sector: the angle between the target's course and the line from
+    # the target to the own ship exceeds 180° - sector/2.
+    overtaking = (-(ex * wx + ey * wy) < stern_cos * r) & (own_speed > target_speed)
+    overtaken = (ey < stern_cos * r) & (target_speed > own_speed)
 
-    # Intersection of the two course lines: own + a·u = target + b·w.
-    cross_uw = ux * wy - uy * wx
-    safe = np.where(np.abs(cross_uw) > _EPS, cross_uw, 1.0)
-    a = (dx * wy - dy * wx) / safe  # distance along the own course (m)
-    b = (dx * uy - dy * ux) / safe  # distance along the target course (m)
-    converge = (np.abs(cross_uw) > _EPS) & (a > 0.0) & (b >= 0.0) & (a <= horizon)
+    # Course lines: own (0, a) and target (ex, ey) + b·(wx, wy) meet at a = ey - ex·wy/wx, b = -ex/wx.
+    crossing = np.abs(wx) > _EPS
+    safe = np.where(crossing, wx, 1.0)
+    b = -ex / safe
+    a = ey + b * wy
+    converge = crossing & (a > 0.0) & (b >= 0.0) & (a <= horizon)
 
-    starboard_bow = (beta >= 0.0) & (beta <= cfg.give_way_bearing_max)
-    port_bow = (beta < 0.0) & (beta >= -cfg.give_way_bearing_max)
+    starboard_bow = (beta >= -_ANGLE_TOL) & (beta <= cfg.give_way_bearing_max + _ANGLE_TOL)
+    port_bow = (beta < -_ANGLE_TOL) & (beta >= -cfg.give_way_bearing_max - _ANGLE_TOL)
     give_way = starboard_bow & converge
     stand_on = (port_bow & converge) | overtaken
 
-    return np.select(
-        [head_on, overtaking, give_way, stand_on],
-        [HEAD_ON, OVERTAKING, GIVE_WAY, STAND_ON],
-        default=NONE,
-    ).astype(np.int8)
+    code = np.where(stand_on, STAND_ON, NONE)
+    code = np.where(give_way, GIVE_WAY, code)
+    code = np.where(overtaking, OVERTAKING, code)
+    return np.where(head_on, HEAD_ON, code).astype(np.int8)
 
 
 def classify(own: Mapping[str, float], target: Mapping[str, float], config: EnvConfig | None = None) -> str | None:

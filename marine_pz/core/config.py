@@ -139,9 +139,7 @@ class DynamicsConfig:
         _positive(self, "nomoto_gain", "nomoto_time_constant", "dt", "speed_max", "rudder_max")
         _non_negative(self, "speed_min", "speed_step", "rudder_step")
         if self.speed_min > self.speed_max:
-            raise ValueError(
-                f"speed_min must not exceed speed_max, got {self.speed_min!r} > {self.speed_max!r}"
-            )
+            raise ValueError(f"speed_min must not exceed speed_max, got {self.speed_min!r} > {self.speed_max!r}")
 
     @property
     def steady_turn_rate(self) -> float:
@@ -187,8 +185,7 @@ class GridConfig:
         _choice(self, "cell_mapping", CELL_MAPPINGS)
         if self.cell_size > 2 * self.horizon:
             raise ValueError(
-                f"cell_size must not exceed the horizon's diameter, got {self.cell_size!r} "
-                f"for horizon {self.horizon!r}"
+                f"cell_size must not exceed the horizon's diameter, got {self.cell_size!r} for horizon {self.horizon!r}"
             )
         if self.prediction_interval > self.prediction_horizon:
             raise ValueError(
@@ -199,12 +196,12 @@ class GridConfig:
     @property
     def n_predictions(self) -> int:
         """Points per prediction ray (10 by default: n = 3, 6, ..., 30 s)."""
-        return int(math.floor(self.prediction_horizon / self.prediction_interval + 1e-9))
+        return math.floor(self.prediction_horizon / self.prediction_interval + 1e-9)
 
     @property
     def cells_per_side(self) -> int:
         """Squares along one side of the bounding square of the horizon (16 by default)."""
-        return int(math.ceil(2 * self.horizon / self.cell_size - 1e-9))
+        return math.ceil(2 * self.horizon / self.cell_size - 1e-9)
 
 
 @dataclass(frozen=True)
@@ -237,9 +234,7 @@ class ColregConfig:
         if not 0 <= self.head_on_tolerance <= 180:
             raise ValueError(f"head_on_tolerance must be in [0, 180], got {self.head_on_tolerance!r}")
         if not 0 < self.give_way_bearing_max <= 180:
-            raise ValueError(
-                f"give_way_bearing_max must be in (0, 180], got {self.give_way_bearing_max!r}"
-            )
+            raise ValueError(f"give_way_bearing_max must be in (0, 180], got {self.give_way_bearing_max!r}")
         if not 0 < self.overtaking_sector < 360:
             raise ValueError(f"overtaking_sector must be in (0, 360), got {self.overtaking_sector!r}")
 
@@ -312,8 +307,7 @@ class EnvConfig:
         unknown = sorted(set(fields) - set(owners))
         if unknown:
             raise TypeError(
-                f"unknown config field(s) {', '.join(map(repr, unknown))}; valid fields: "
-                f"{', '.join(sorted(owners))}"
+                f"unknown config field(s) {', '.join(map(repr, unknown))}; valid fields: {', '.join(sorted(owners))}"
             )
         changes: dict[str, dict[str, Any]] = {}
         for name, value in fields.items():

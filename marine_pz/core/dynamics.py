@@ -12,7 +12,7 @@ import numpy as np
 
 from marine_pz.core.config import DynamicsConfig
 
-__all__ = ["ACTION_NAMES", "apply_actions", "nomoto_step", "advance_position"]
+__all__ = ["ACTION_NAMES", "advance_position", "apply_actions", "nomoto_step"]
 
 ACTION_NAMES = ("keep", "accelerate", "decelerate", "port", "starboard")
 """The ``Discrete(5)`` actions, in order (SPEC §3)."""
@@ -36,8 +36,8 @@ def apply_actions(
     Returns:
         The new ``(speed, rudder)``.
     """
-    speed = np.clip(speed + cfg.speed_step * _SPEED_SIGN[actions], cfg.speed_min, cfg.speed_max)
-    rudder = np.clip(rudder + cfg.rudder_step * _RUDDER_SIGN[actions], -cfg.rudder_max, cfg.rudder_max)
+    speed = np.minimum(np.maximum(speed + cfg.speed_step * _SPEED_SIGN[actions], cfg.speed_min), cfg.speed_max)
+    rudder = np.minimum(np.maximum(rudder + cfg.rudder_step * _RUDDER_SIGN[actions], -cfg.rudder_max), cfg.rudder_max)
     return speed, rudder
 
 

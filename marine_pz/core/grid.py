@@ -78,7 +78,21 @@ class GridLayout:
         """(3, P, 5) float32: ``ray_weights`` with the class code last, for gathering by pair class."""
         return self._weights_by_ray
 
+    def workspace(self, E: int, A: int, S: int, M: int) -> _Workspace:
+        """The reusable buffers of :func:`build_grids` for these sizes (the last few sizes are kept)."""
+        key = (E, A, S, M)
+        cache = self._workspaces
+        if key not in cache:
+            if len(cache) >= 4:
+                cache.pop(next(iter(cache)))
+            cache[key] = _Workspace(self, E, A, S, M)
+        return cache[key]
+
     def __post_init__(self) -> None:
+        object.__setattr__(self, "_workspaces", {})
+        object.__setattr__(self, "ray_offsets_4d", self.ray_offsets.reshape(3, 1, 1, 1))
+        dump = np.full_like(self.lookup, self.n_cells)
+        object.__setattr__(self, "_lookup_within", np.concatenate([dump, self.lookup]))
         object.__setattr__(self, "_centers_f32", tuple(self.centers.T.astype(np.float32)))
         object.__setattr__(self, "_times_f32", self.prediction_times.astype(np.float32).reshape(1, -1, 1, 1, 1))
         object.__setattr__(self, "_weights_by_ray", np.ascontiguousarray(self.ray_weights.transpose(1, 2, 0)))
@@ -120,18 +134,46 @@ class GridLayout:
     def cell_index(self, ex: np.ndarray, ey: np.ndarray) -> np.ndarray:
         """Cell index of ego-frame points (m); ``n_cells`` (the dump bin) where a point is beyond the horizon
         or falls in no kept cell."""
+        ex, ey = np.asarray(ex, dtype=np.float32), np.asarray(ey, dtype=np.float32)
+        out = np.empty(ex.shape, dtype=np.int64)
+        self._cell_index_into(ex.ravel(), ey.ravel(), out.reshape(-1), _Scratch(ex.size))
+        return out
+
+    def _cell_index_into(self, ex: np.ndarray, ey: np.ndarray, out: np.ndarray, tmp: _Scratch) -> None:
+        """:meth:`cell_index` of 1-D float32 points into ``out`` (int64), with scratch buffers ``tmp``."""
         g = self.config.grid
-        h = np.float32(g.horizon)
+        h, d = np.float32(g.horizon), np.float32(g.cell_size)
+        u, v, r2, within, iu, iv = tmp.u, tmp.v, tmp.r2, tmp.within, tmp.iu, tmp.iv
+        np.multiply(ex, ex, out=r2)
+        np.multiply(ey, ey, out=u)
+        r2 += u
+        np.less_equal(r2, h * h, out=within)
         if g.cell_mapping == "floor":
-            u, v = (ex + h) / np.float32(g.cell_size), (ey + h) / np.float32(g.cell_size)
+            np.add(ex, h, out=u)
+            np.add(ey, h, out=v)
+            u /= d
+            v /= d
         else:  # Algorithm 3: sign(m) · closestMultiple(|m|, d) is the lower corner of the cell.
-            d = np.float32(g.cell_size)
-            u = (np.sign(ex) * np.floor(np.abs(ex) / d + np.float32(0.5)) * d + h) / d
-            v = (np.sign(ey) * np.floor(np.abs(ey) / d + np.float32(0.5)) * d + h) / d
-        within = ex * ex + ey * ey <= h * h
+            for src, dst in ((ex, u), (ey, v)):
+                np.abs(src, out=dst)
+                dst /= d
+                dst += np.float32(0.5)
+                np.floor(dst, out=dst)
+                dst *= np.sign(src)
+                dst += h / d
         # Within the horizon u, v are in [0, n], where truncation is floor; the lookup is (n+1)² wide.
-        square = u.astype(np.int32) * np.int32(self.side) + v.astype(np.int32)
-        return self.lookup[np.where(within, square, self.lookup.size - 1)]
+        # Clamping keeps far points' indices in range; the second half of ``lookup_within`` is the lookup
+        # of points within the horizon, the first half sends every other point to the dump bin.
+        n = np.float32(g.cells_per_side)
+        for w in (u, v):
+            np.maximum(w, np.float32(0.0), out=w)
+            np.minimum(w, n, out=w)
+        np.copyto(iu, u, casting="unsafe")
+        np.copyto(iv, v, casting="unsafe")
+        iu *= self.side
+        iu += iv
+        iu += within * self.lookup.size
+        self._lookup_within.take(iu, out=out, mode="clip")
 
     @property
     def side(self) -> int:
@@ -145,7 +187,7 @@ def _to_ego(dx: np.ndarray, dy: np.ndarray, cos_h: np.ndarray, sin_h: np.ndarray
     return dx * cos_h - dy * sin_h, dx * sin_h + dy * cos_h
 
 
-_FAR = np.float32(1e6)  # where unseen ships are moved, far beyond any horizon
+_FAR = np.float32(1e6)  # where unseen points are moved, far beyond any horizon
 
 
 def build_grids(
@@ -185,68 +227,111 @@ def build_grids(
     cfg = layout.config
     g = cfg.grid
     E, A = own_x.shape
+    S, M = static_x.shape[1], ship_x.shape[1]
     C = layout.n_cells
+    ws = layout.workspace(E, A, S, M)
     psi = np.deg2rad(own_heading)[..., None]  # (E, A, 1)
     cos_h, sin_h = np.cos(psi).astype(np.float32), np.sin(psi).astype(np.float32)
     ox, oy = own_x[..., None], own_y[..., None]
 
-    # Goal (E, A, 1): the true position inside the horizon, else the relative objective.
-    gx, gy = _to_ego(goal_x[..., None] - ox, goal_y[..., None] - oy, cos_h, sin_h)
-    dist = np.hypot(gx, gy)
-    scale = np.where(dist > g.horizon, g.relative_goal_fraction * g.horizon / np.maximum(dist, 1e-6), 1.0)
-    gx, gy = gx * scale.astype(np.float32), gy * scale.astype(np.float32)
+    # Every single point, in the ego frame: the goal, the static obstacles and the other ships (E, A, 1+S+M).
+    ex, ey = _to_ego(
+        np.concatenate([goal_x[..., None] - ox, static_x[:, None, :] - ox, ship_x[:, None, :] - ox], axis=-1),
+        np.concatenate([goal_y[..., None] - oy, static_y[:, None, :] - oy, ship_y[:, None, :] - oy], axis=-1),
+        cos_h,
+        sin_h,
+    )
+    # A goal beyond the horizon is drawn at the relative objective, along its bearing.
+    dist = np.hypot(ex[..., :1], ey[..., :1])
+    scale = np.where(dist > g.horizon, np.float32(g.relative_goal_fraction * g.horizon) / dist, np.float32(1.0))
+    ex[..., :1] *= scale
+    ey[..., :1] *= scale
+    mx, my = ex[..., 1 + S :], ey[..., 1 + S :]  # views: the ships
+    # Unseen ships, and everything of an inactive observer, are moved far beyond the horizon.
+    np.copyto(mx, _FAR, where=~ship_visible)
+    if observer_active is not None:
+        np.copyto(ex, _FAR, where=~observer_active[..., None])
 
-    # Static obstacles (E, A, S).
-    sx, sy = _to_ego(static_x[:, None, :] - ox, static_y[:, None, :] - oy, cos_h, sin_h)
-
-    # Other ships (E, A, M), unseen ones moved far away.
-    mx, my = _to_ego(ship_x[:, None, :] - ox, ship_y[:, None, :] - oy, cos_h, sin_h)
-    mx = np.where(ship_visible, mx, _FAR)
-    # Their prediction cones, laid out (3 rays, P times, E, A, M) so that numpy's inner loops run over
-    # the long E·A·M axis (the order of points does not matter to the per-cell means).
-    course = np.deg2rad(ship_heading[None, :, None, :] - own_heading[None, ..., None] + layout.ray_offsets[:, None, None, None])
+    # The flat point arrays: the single points, then the prediction cones laid out (3 rays, P times, E, A, M)
+    # so that numpy's inner loops run over the long E·A·M axis (the order of the points does not matter to
+    # the per-cell means).
+    n0 = E * A * (1 + S + M)
+    px, py = ws.ex[n0:].reshape(ws.pred_shape), ws.ey[n0:].reshape(ws.pred_shape)
+    ws.ex[:n0], ws.ey[:n0] = ex.ravel(), ey.ravel()
+    course = np.deg2rad(ship_heading[None, :, None, :] - own_heading[None, ..., None] + layout.ray_offsets_4d)
     speed = ship_speed[None, :, None, :].astype(np.float32)
     vx = (speed * np.sin(course).astype(np.float32))[:, None]  # (3, 1, E, A, M) m/s, ego frame
     vy = (speed * np.cos(course).astype(np.float32))[:, None]
-    t = layout.prediction_times_f32  # (1, P, 1, 1, 1) s
-    px = mx + t * vx
-    py = my + t * vy
-    pred_w = layout.ray_weights_by_ray[:, :, ship_class]  # (3, P, E, A, M)
+    np.multiply(layout.prediction_times_f32, vx, out=px)
+    np.multiply(layout.prediction_times_f32, vy, out=py)
+    px += mx
+    py += my
+    weights = ws.weights
+    layout.ray_weights_by_ray.take(ship_class, axis=2, out=weights[n0:].reshape(ws.pred_shape))
+    ex, ey = ws.ex, ws.ey
 
-    if observer_active is not None:
-        inactive = ~observer_active[..., None]
-        gx, sx = np.where(inactive, _FAR, gx), np.where(inactive, _FAR, sx)
-        px = np.where(inactive, _FAR, px)
-        mx = np.where(inactive, _FAR, mx)
-    stride = C + 1  # one dump bin per observer
-    base = np.arange(E * A, dtype=np.int64).reshape(E, A, 1) * stride
-    ex = np.concatenate([gx.ravel(), sx.ravel(), mx.ravel(), px.ravel()])
-    ey = np.concatenate([gy.ravel(), sy.ravel(), my.ravel(), py.ravel()])
-    owner = np.concatenate(
-        [np.broadcast_to(base, a.shape).ravel() for a in (gx, sx, mx)] + [np.broadcast_to(base, px.shape).ravel()]
-    )
-    weights = np.concatenate(
-        [
-            np.full(gx.size, g.goal_weight, dtype=np.float32),
-            np.full(sx.size, g.static_weight, dtype=np.float32),
-            np.full(mx.size, g.ship_weight, dtype=np.float32),
-            pred_w.ravel(),
-        ]
-    )
-    flat = owner + layout.cell_index(ex, ey)
-    bins = E * A * stride
-    sums = np.bincount(flat, weights=weights, minlength=bins).reshape(E, A, stride)[..., :C]
-    counts = np.bincount(flat, minlength=bins).reshape(E, A, stride)[..., :C]
+    layout._cell_index_into(ex, ey, ws.flat, ws.scratch)
+    ws.flat += ws.owner
+    bins = E * A * (C + 1)  # one dump bin per observer
+    sums = np.bincount(ws.flat, weights=weights, minlength=bins).reshape(E, A, C + 1)[..., :C]
+    counts = np.bincount(ws.flat, minlength=bins).reshape(E, A, C + 1)[..., :C]
 
-    # Walls: one weight in each cell whose centre lies outside the arena.
+    # Walls: one weight in each cell whose centre lies outside the arena. The centre's world offset is
+    # (rx, ry) = cx·starboard + cy·bow, starboard = (cos ψ, -sin ψ), bow = (sin ψ, cos ψ).
     cx, cy = layout.centers_f32
-    rx = cx * cos_h + cy * sin_h  # starboard = (cos ψ, -sin ψ), bow = (sin ψ, cos ψ)
-    ry = cy * cos_h - cx * sin_h
+    rx, ry, tmp, wall, out_y = ws.rx, ws.ry, ws.tmp, ws.wall, ws.wall_y
     size = cfg.world.arena_size
     oxf, oyf = ox.astype(np.float32), oy.astype(np.float32)
-    wall = (rx < -oxf) | (rx > size - oxf) | (ry < -oyf) | (ry > size - oyf)
+    np.multiply(cx, cos_h, out=rx)
+    np.multiply(cy, sin_h, out=tmp)
+    rx += tmp
+    np.multiply(cy, cos_h, out=ry)
+    np.multiply(cx, sin_h, out=tmp)
+    ry -= tmp
+    np.less(rx, -oxf, out=wall)
+    wall |= np.greater(rx, size - oxf, out=out_y)
+    wall |= np.less(ry, -oyf, out=out_y)
+    wall |= np.greater(ry, size - oyf, out=out_y)
     if observer_active is not None:
         wall &= observer_active[..., None]
-    total = sums.astype(np.float32) + np.float32(g.wall_weight) * wall
-    n = (counts + wall).astype(np.float32)
-    return total / np.maximum(n, np.float32(1.0))
+
+    grid = np.multiply(wall, np.float32(g.wall_weight), dtype=np.float32)
+    grid += sums
+    n = np.add(counts, wall, out=ws.counts, casting="unsafe")
+    np.maximum(n, np.float32(1.0), out=n)
+    grid /= n
+    return grid
+
+
+class _Scratch:
+    """Scratch buffers of :meth:`GridLayout._cell_index_into` for K points."""
+
+    def __init__(self, k: int) -> None:
+        self.u, self.v, self.r2 = (np.empty(k, np.float32) for _ in range(3))
+        self.iu, self.iv = np.empty(k, np.intp), np.empty(k, np.intp)
+        self.within = np.empty(k, bool)
+
+
+class _Workspace:
+    """Buffers and shape-dependent constants of :func:`build_grids`, reused from step to step: fresh large
+    temporaries every step would cost page faults that take as long as the arithmetic."""
+
+    def __init__(self, layout: GridLayout, E: int, A: int, S: int, M: int) -> None:
+        g, C = layout.config.grid, layout.n_cells
+        P = g.n_predictions
+        n0 = E * A * (1 + S + M)
+        K = n0 + E * A * M * 3 * P  # points per call
+        self.pred_shape = (3, P, E, A, M)
+        self.ex, self.ey, self.weights = (np.empty(K, np.float32) for _ in range(3))
+        self.flat = np.empty(K, np.int64)
+        self.scratch = _Scratch(K)
+        base = np.arange(E * A, dtype=np.int64).reshape(E, A, 1) * (C + 1)  # each observer's first bin
+        self.owner = np.concatenate(
+            [np.broadcast_to(base, (E, A, 1 + S + M)).ravel(), np.broadcast_to(base, self.pred_shape).ravel()]
+        )
+        single = np.concatenate(
+            [np.full(k, w, np.float32) for k, w in ((1, g.goal_weight), (S, g.static_weight), (M, g.ship_weight))]
+        )
+        self.weights[:n0] = np.tile(single, E * A)
+        self.rx, self.ry, self.tmp, self.counts = (np.empty((E, A, C), np.float32) for _ in range(4))
+        self.wall, self.wall_y = np.empty((E, A, C), bool), np.empty((E, A, C), bool)

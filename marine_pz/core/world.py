@@ -23,7 +23,7 @@ from marine_pz.core.dynamics import advance_position, apply_actions, nomoto_step
 from marine_pz.core.grid import GridLayout, build_grids
 from marine_pz.core.scenario import Scenario
 
-__all__ = ["OUTCOME_NAMES", "AUTO_RESET_MODES", "StepResult", "World"]
+__all__ = ["AUTO_RESET_MODES", "OUTCOME_NAMES", "StepResult", "World"]
 
 OUTCOME_NAMES: tuple[str | None, ...] = (None, "wall", "static", "ship", "goal", "timeout")
 """Outcome name of each integer code; 0 while a ship's episode goes on."""
@@ -117,6 +117,14 @@ class World:
         self.classes = np.zeros((E, A, N), dtype=np.int8)  # COLREG code of each (agent, moving ship) pair
         self.in_horizon = np.zeros((E, A, N), dtype=bool)
         self._eye = np.eye(A, N, dtype=bool)  # agent i is moving ship i
+        self._not_self = ~self._eye
+        self._moving = np.ones((E, N), dtype=bool)  # moving ships still in the world; [:, :A] = alive
+        self._random_mover = self.mover_behavior == _RANDOM
+        ep = config.episode
+        reward_of = np.zeros(len(OUTCOME_NAMES), dtype=np.float32)  # reward of each outcome code
+        reward_of[[WALL, STATIC, SHIP]] = ep.collision_reward
+        reward_of[GOAL], reward_of[TIMEOUT] = ep.goal_reward, ep.timeout_reward
+        self._reward_of = reward_of
 
     # ------------------------------------------------------------------ spawning
     def reset(self, env_mask: np.ndarray | None = None) -> None:
@@ -216,8 +224,15 @@ class World:
                 self._eye = eye[a : a + 1]
                 try:
                     bad = self._spawn_conflicts(
-                        ax, ay, gx, gy, self.x[pending], self.y[pending],
-                        self.static_x[pending], self.static_y[pending], present,
+                        ax,
+                        ay,
+                        gx,
+                        gy,
+                        self.x[pending],
+                        self.y[pending],
+                        self.static_x[pending],
+                        self.static_y[pending],
+                        present,
                     )
                 finally:
                     self._eye = eye
@@ -251,17 +266,18 @@ class World:
         """
         E, A, M = self.n_envs, self.n_agents, self.n_movers
         actions = _check_actions(actions, (E, A), "actions")
-        d, w, ep = self.config.dynamics, self.config.world, self.config.episode
+        d, w = self.config.dynamics, self.config.world
         alive = self.alive
         self.steps += alive
 
-        speed, rudder = apply_actions(self.speed[:, :A], self.rudder[:, :A], actions, d)
-        self.speed[:, :A] = np.where(alive, speed, self.speed[:, :A])
-        self.rudder[:, :A] = np.where(alive, rudder, self.rudder[:, :A])
+        # Finished agents keep their speed and rudder (action 0) and their position (moving is False).
+        self.speed[:, :A], self.rudder[:, :A] = apply_actions(
+            self.speed[:, :A], self.rudder[:, :A], np.where(alive, actions, 0), d
+        )
         if M:
-            change = (self.rng.random((E, M)) < w.mover_rudder_change_prob) & (self.mover_behavior == _RANDOM)
+            change = (self.rng.random((E, M)) < w.mover_rudder_change_prob) & self._random_mover
             new_rudder = self.rng.uniform(-d.rudder_max, d.rudder_max, (E, M))
-            self.rudder[:, A:] = np.where(change, new_rudder, self.rudder[:, A:])
+            np.copyto(self.rudder[:, A:], new_rudder, where=change)
         if self.n_policy_movers:
             if mover_actions is None:
                 raise ValueError(f"this world has {self.n_policy_movers} policy movers: pass mover_actions")
@@ -273,33 +289,28 @@ class World:
         elif mover_actions is not None and np.size(mover_actions):
             raise ValueError("mover_actions given, but this world has no policy movers")
 
-        moving = np.concatenate([alive, np.ones((E, M), dtype=bool)], axis=1)  # finished agents stay put
+        moving = self._moving
+        moving[:, :A] = alive
         heading, rate = nomoto_step(self.heading, self.rate, self.rudder, d)
-        x, y = advance_position(self.x, self.y, heading, self.speed, d.dt)
-        self.heading = np.where(moving, heading, self.heading)
-        self.rate = np.where(moving, rate, self.rate)
-        self.x = np.where(moving, x, self.x)
-        self.y = np.where(moving, y, self.y)
+        np.copyto(self.heading, heading, where=moving)
+        np.copyto(self.rate, rate, where=moving)
+        self.x, self.y = advance_position(self.x, self.y, self.heading, self.speed * moving, d.dt)
         if M:
             self._wrap_movers()
 
         outcome = self._check_outcomes(alive)
-        reward = np.zeros((E, A), dtype=np.float32)
-        reward[(outcome >= WALL) & (outcome <= SHIP)] = ep.collision_reward
-        reward[outcome == GOAL] = ep.goal_reward
-        reward[outcome == TIMEOUT] = ep.timeout_reward
         ended = outcome != RUNNING
         self.outcome[ended] = outcome[ended]
         self.alive = alive & ~ended
         result = StepResult(
-            reward=reward,
+            reward=self._reward_of[outcome],
             terminated=ended & (outcome != TIMEOUT),
             truncated=outcome == TIMEOUT,
             outcome=outcome,
             steps=self.steps.copy(),
             env_done=~self.alive.any(axis=1),
         )
-        if self.auto_reset == "env":
+        if self.auto_reset == "env" and result.env_done.any():
             self.reset(result.env_done)
         elif self.auto_reset == "ship" and ended.any():
             self._respawn_agents(ended)
@@ -308,28 +319,38 @@ class World:
     def _wrap_movers(self) -> None:
         """A mover that leaves the arena reappears at a random point of the opposite edge (paper §4.1)."""
         size, A = self.config.world.arena_size, self.n_agents
-        for coord, other in ((self.x, self.y), (self.y, self.x)):
-            sub, oth = coord[:, A:], other[:, A:]
-            low, high = sub < 0.0, sub > size
+        mx, my = self.x[:, A:], self.y[:, A:]
+        if not ((mx < 0.0) | (mx > size) | (my < 0.0) | (my > size)).any():
+            return
+        for coord, other in ((mx, my), (my, mx)):
+            low, high = coord < 0.0, coord > size
             out = low | high
             if out.any():
-                sub[low], sub[high] = size, 0.0
-                oth[out] = self.rng.uniform(0.0, size, int(out.sum()))
+                coord[low], coord[high] = size, 0.0
+                other[out] = self.rng.uniform(0.0, size, int(out.sum()))
 
     def _check_outcomes(self, alive: np.ndarray) -> np.ndarray:
         """(E, A) int8 outcome of each live agent after the move, in SPEC §4's order (safety first)."""
-        w, A = self.config.world, self.n_agents
-        ax, ay = self.x[:, :A], self.y[:, :A]
-        size, r2 = w.arena_size, w.hitbox_radius**2
-        wall = (ax < 0.0) | (ax > size) | (ay < 0.0) | (ay > size)
-        static = (((ax[..., None] - self.static_x[:, None]) ** 2 + (ay[..., None] - self.static_y[:, None]) ** 2) <= r2).any(-1)
-        others = np.concatenate([alive, np.ones((self.n_envs, self.n_movers), dtype=bool)], axis=1)
-        near = ((ax[..., None] - self.x[:, None]) ** 2 + (ay[..., None] - self.y[:, None]) ** 2) <= r2
-        ship = (near & others[:, None, :] & ~self._eye).any(-1)
-        goal = (ax - self.goal_x) ** 2 + (ay - self.goal_y) ** 2 <= w.goal_radius**2
-        timeout = self.steps >= self.config.episode.max_steps
-        outcome = np.select([wall, static, ship, goal, timeout], [WALL, STATIC, SHIP, GOAL, TIMEOUT], RUNNING)
-        return np.where(alive, outcome, RUNNING).astype(np.int8)
+        w, A, S = self.config.world, self.n_agents, self.n_static
+        ax, ay = self.x[:, :A, None], self.y[:, :A, None]
+        half = 0.5 * w.arena_size
+        # Squared distances of every agent to every static obstacle, moving ship and its own goal.
+        tx = np.concatenate([self.static_x, self.x], axis=1)[:, None, :]
+        ty = np.concatenate([self.static_y, self.y], axis=1)[:, None, :]
+        near = (ax - tx) ** 2 + (ay - ty) ** 2 <= w.hitbox_radius**2  # (E, A, S + N)
+        near[:, :, S:] &= self._moving[:, None, :]
+        near[:, :, S:] &= self._not_self
+        flags = np.stack(
+            [
+                np.maximum(np.abs(ax[..., 0] - half), np.abs(ay[..., 0] - half)) > half,  # wall
+                near[:, :, :S].any(axis=-1),  # static
+                near[:, :, S:].any(axis=-1),  # ship
+                (ax[..., 0] - self.goal_x) ** 2 + (ay[..., 0] - self.goal_y) ** 2 <= w.goal_radius**2,
+                self.steps >= self.config.episode.max_steps,  # timeout
+            ]
+        )
+        flags &= alive
+        return np.where(flags.any(axis=0), flags.argmax(axis=0) + 1, RUNNING).astype(np.int8)
 
     # ------------------------------------------------------------------ observing
     def observe(self) -> np.ndarray:
@@ -340,25 +361,38 @@ class World:
         """
         A = self.n_agents
         cfg = self.config
-        moving = np.concatenate([self.alive, np.ones((self.n_envs, self.n_movers), dtype=bool)], axis=1)
-        visible = moving[:, None, :] & ~self._eye & self.alive[..., None]  # (E, A, N)
+        moving = self._moving
+        moving[:, :A] = self.alive
+        visible = (moving[:, None, :] & self._not_self) & self.alive[..., None]  # (E, A, N)
         ox, oy = self.x[:, :A, None], self.y[:, :A, None]
         dx, dy = self.x[:, None, :] - ox, self.y[:, None, :] - oy
         codes = colregs.classify_batch(
-            dx, dy,
-            self.heading[:, :A, None], self.speed[:, :A, None],
-            self.heading[:, None, :], self.speed[:, None, :],
-            cfg.colreg, cfg.grid.horizon,
+            dx,
+            dy,
+            self.heading[:, :A, None],
+            self.speed[:, :A, None],
+            self.heading[:, None, :],
+            self.speed[:, None, :],
+            cfg.colreg,
+            cfg.grid.horizon,
         )
         self.classes = np.where(visible, codes, colregs.NONE).astype(np.int8)
         self.in_horizon = visible & (dx * dx + dy * dy <= cfg.grid.horizon**2)
         return build_grids(
             self.layout,
-            own_x=self.x[:, :A], own_y=self.y[:, :A], own_heading=self.heading[:, :A],
-            goal_x=self.goal_x, goal_y=self.goal_y,
-            static_x=self.static_x, static_y=self.static_y,
-            ship_x=self.x, ship_y=self.y, ship_heading=self.heading, ship_speed=self.speed,
-            ship_visible=visible, ship_class=self.classes,
+            own_x=self.x[:, :A],
+            own_y=self.y[:, :A],
+            own_heading=self.heading[:, :A],
+            goal_x=self.goal_x,
+            goal_y=self.goal_y,
+            static_x=self.static_x,
+            static_y=self.static_y,
+            ship_x=self.x,
+            ship_y=self.y,
+            ship_heading=self.heading,
+            ship_speed=self.speed,
+            ship_visible=visible,
+            ship_class=self.classes,
             observer_active=self.alive,
         )
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from os import PathLike
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -37,6 +37,20 @@ def make_world_config(
     if clash:
         raise ValueError(f"config field(s) contradict the scenario (given, scenario): {clash}")
     return EnvConfig.from_flat(base=config, **fixed), scenario
+
+
+def _action_value(agent: str, action: Any) -> int:
+    """The integer value of one agent's action, or a ValueError naming the agent."""
+    if isinstance(action, (int, np.integer)) and not isinstance(action, bool):
+        value = int(action)
+    else:
+        arr = np.asarray(action)
+        if arr.size != 1 or not np.issubdtype(arr.dtype, np.integer):
+            raise ValueError(f"action for {agent!r} must be an integer in [0, 5), got {action!r}")
+        value = int(arr.reshape(()))
+    if not 0 <= value < 5:
+        raise ValueError(f"action for {agent!r} must be an integer in [0, 5), got {action!r}")
+    return value
 
 
 class MarineParallelEnv(ParallelEnv):
@@ -140,7 +154,7 @@ class MarineParallelEnv(ParallelEnv):
     * v0: first release.
     """
 
-    metadata = {
+    metadata: ClassVar[dict[str, Any]] = {
         "name": "marine_v0",
         "render_modes": ["human", "rgb_array"],
         "render_fps": 10,
@@ -206,19 +220,19 @@ class MarineParallelEnv(ParallelEnv):
             raise ValueError(f"no action for live agent(s) {missing}")
         act = np.zeros((1, len(self.possible_agents)), dtype=np.int64)
         for agent, action in actions.items():
-            value = np.asarray(action)
-            if value.size != 1 or not np.issubdtype(value.dtype, np.integer) or not 0 <= int(value) < 5:
-                raise ValueError(f"action for {agent!r} must be an integer in [0, 5), got {action!r}")
-            act[0, self._index[agent]] = int(value)
+            act[0, self._index[agent]] = _action_value(agent, action)
         result = self.world.step(act)
         self._grids = self.world.observe()
         acting = self.agents
-        obs = {a: self._grids[0, self._index[a]] for a in acting}
-        rewards = {a: float(result.reward[0, self._index[a]]) for a in acting}
-        terminations = {a: bool(result.terminated[0, self._index[a]]) for a in acting}
-        truncations = {a: bool(result.truncated[0, self._index[a]]) for a in acting}
+        obs = {a: self._grids[0, self._index[a]] for a in acting}  # views of this step's fresh grids
+        reward, term, trunc = result.reward[0].tolist(), result.terminated[0].tolist(), result.truncated[0].tolist()
+        idx = [self._index[a] for a in acting]
+        rewards = {a: reward[i] for a, i in zip(acting, idx, strict=False)}
+        terminations = {a: term[i] for a, i in zip(acting, idx, strict=False)}
+        truncations = {a: trunc[i] for a, i in zip(acting, idx, strict=False)}
         infos = self._infos(acting)
-        self.agents = [a for a in acting if self.world.alive[0, self._index[a]]]
+        alive = self.world.alive[0].tolist()
+        self.agents = [a for a, i in zip(acting, idx, strict=False) if alive[i]]
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
@@ -226,19 +240,21 @@ class MarineParallelEnv(ParallelEnv):
     def _infos(self, agents: list[str]) -> dict[str, dict[str, Any]]:
         w = self.world
         names = w.ship_names
+        x, y, heading, speed, rudder = (a[0].tolist() for a in (w.x, w.y, w.heading, w.speed, w.rudder))
+        steps, outcome, classes = w.steps[0].tolist(), w.outcome[0].tolist(), w.classes[0].tolist()
+        seen = w.in_horizon[0].tolist()
         infos = {}
         for a in agents:
             i = self._index[a]
-            seen = np.flatnonzero(w.in_horizon[0, i])
             infos[a] = {
-                "x": float(w.x[0, i]),
-                "y": float(w.y[0, i]),
-                "heading": float(w.heading[0, i]),
-                "speed": float(w.speed[0, i]),
-                "rudder": float(w.rudder[0, i]),
-                "steps": int(w.steps[0, i]),
-                "outcome": OUTCOME_NAMES[w.outcome[0, i]],
-                "colregs": {names[j]: CLASS_NAMES[w.classes[0, i, j]] for j in seen},
+                "x": x[i],
+                "y": y[i],
+                "heading": heading[i],
+                "speed": speed[i],
+                "rudder": rudder[i],
+                "steps": steps[i],
+                "outcome": OUTCOME_NAMES[outcome[i]],
+                "colregs": {names[j]: CLASS_NAMES[c] for j, c in enumerate(classes[i]) if seen[i][j]},
             }
         return infos
 

@@ -1,0 +1,347 @@
+"""Throughput of marine_pz and two peer multi-agent simulators, on one CPU thread.
+
+Run ``python -m marine_pz.bench [--json] [--seconds S] [--only NAME ...]``. Each figure gets a short warm-up,
+then is timed with :func:`time.perf_counter` for about ``S`` wall-clock seconds (default 3). One readable
+line is printed per figure (value, unit and setup), after the machine; with ``--json`` one JSON line comes
+last, holding every figure by the names below plus ``"machine"``.
+
+Figures:
+
+* ``vector_agent_steps_per_s``: the batched core, ``World(EnvConfig(), 1024, auto_reset="env")`` of the
+  paper world (1 agent, 3 random movers, 3 static obstacles). Each timed iteration is
+  ``world.step(actions); grids = world.observe()``: random ``(1024, 1)`` integer actions, drawn before the
+  timed loop, and every agent's collision grid built on every step. Agent-steps/s = 1024 · 1 · iterations /
+  elapsed.
+* ``parallel_single_steps_per_s``: the PettingZoo ``marine_pz.parallel_env()`` (one agent), random actions
+  from a seeded numpy Generator, ``reset()`` (counted in the time) whenever ``env.agents`` is empty; steps/s.
+* ``parallel_multi_agent_steps_per_s``: the same loop over ``marine_pz.parallel_env(n_agents=8, n_movers=0,
+  n_static=3)``; agent-steps/s, the sum of ``len(actions)`` over the steps.
+* ``mpe2_simple_spread_agent_steps_per_s``: the same loop over MPE2's ``simple_spread_v3.parallel_env(N=3)``
+  (discrete actions, ``max_cycles=25``); agent-steps/s.
+* ``vmas_navigation_agent_steps_per_s``: VMAS ``navigation`` with 1024 vectorized environments and 4 agents on
+  the CPU, continuous random actions for every agent (drawn before the timed loop), no resets (VMAS does not
+  reset by itself and random agents rarely finish); agent-steps/s = 1024 · 4 · iterations / elapsed.
+
+The run is single-threaded: ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS`` and ``OPENBLAS_NUM_THREADS`` are set to 1
+(unless already set) before numpy and torch are loaded, and ``torch.set_num_threads(1)`` is called. A peer
+that is not installed is reported as ``null``, with a note naming the extra that installs it
+(``pip install "marine_pz[bench]"``).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+_THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+# numpy may already be loaded here (``python -m marine_pz.bench`` imports the ``marine_pz`` package first);
+# then its thread pools were sized without these limits, and :func:`main` restarts the process with them.
+_PRELOADED_UNLIMITED = "numpy" in sys.modules and any(var not in os.environ for var in _THREAD_VARS)
+for _var in _THREAD_VARS:
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import itertools  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable, Sequence  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+__all__ = ["FIGURES", "Figure", "machine_info", "main", "run_figure", "time_steps"]
+
+Stepper = Callable[[], int]
+"""One timed iteration; returns how many (agent-)steps it made."""
+
+VECTOR_ENVS = 1024
+VMAS_AGENTS = 4
+ACTION_POOL = 64
+"""Pre-drawn random action batches, cycled through by the vectorized figures."""
+PEER_EXTRA = 'pip install "marine_pz[bench]"'
+
+
+def time_steps(step: Stepper, seconds: float, warmup: float | None = None) -> float:
+    """Call ``step`` repeatedly for about ``seconds`` of wall-clock time, after a warm-up, and return its rate.
+
+    Args:
+        step: one iteration; returns the number of steps it made.
+        seconds: how long to time, at least one call.
+        warmup: untimed warm-up in seconds, at least one call; ``min(0.5, seconds / 4)`` if None.
+
+    Returns:
+        Steps per second over the timed calls.
+    """
+    warmup = min(0.5, seconds / 4) if warmup is None else warmup
+    end = time.perf_counter() + warmup
+    step()
+    while time.perf_counter() < end:
+        step()
+    done = 0
+    start = time.perf_counter()
+    end = start + seconds
+    while True:
+        done += step()
+        now = time.perf_counter()
+        if now >= end:
+            return done / (now - start)
+
+
+def _set_torch_threads() -> None:
+    """Limit torch to one thread, if torch is installed."""
+    try:
+        import torch
+    except ImportError:
+        return
+    torch.set_num_threads(1)
+
+
+def _vector_stepper(seed: int) -> Stepper:
+    """The batched core of the paper world: step and build every grid, 1024 environments."""
+    from marine_pz.core.config import EnvConfig
+    from marine_pz.core.world import World
+
+    rng = np.random.default_rng(seed)
+    world = World(EnvConfig(), VECTOR_ENVS, rng=rng, auto_reset="env")
+    world.reset()
+    pool = [rng.integers(0, 5, (VECTOR_ENVS, world.n_agents)) for _ in range(ACTION_POOL)]
+    actions = itertools.cycle(pool)
+    per_step = VECTOR_ENVS * world.n_agents
+    held: dict[str, np.ndarray] = {}
+
+    def step() -> int:
+        world.step(next(actions))
+        held["grids"] = world.observe()  # kept referenced until the next step, as a user's loop would
+        return per_step
+
+    return step
+
+
+def _parallel_stepper(env: Any, seed: int) -> Stepper:
+    """A PettingZoo ``ParallelEnv`` under random discrete actions, reset whenever no agent is left.
+
+    Args:
+        env: the environment; every action space is ``Discrete``.
+        seed: seeds the first reset and the action Generator.
+
+    Returns:
+        One step (with a reset first when needed); it returns ``len(actions)``.
+    """
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    n_actions = {a: int(env.action_space(a).n) for a in env.possible_agents}
+
+    def step() -> int:
+        if not env.agents:
+            env.reset()
+        agents = env.agents
+        draws = rng.integers(0, [n_actions[a] for a in agents]).tolist()
+        env.step(dict(zip(agents, draws, strict=True)))
+        return len(agents)
+
+    return step
+
+
+def _marine_single_stepper(seed: int) -> Stepper:
+    """``marine_pz.parallel_env()``: one agent, 3 random movers, 3 static obstacles."""
+    import marine_pz
+
+    return _parallel_stepper(marine_pz.parallel_env(), seed)
+
+
+def _marine_multi_stepper(seed: int) -> Stepper:
+    """``marine_pz.parallel_env(n_agents=8, n_movers=0, n_static=3)``."""
+    import marine_pz
+
+    return _parallel_stepper(marine_pz.parallel_env(n_agents=8, n_movers=0, n_static=3), seed)
+
+
+def _mpe2_stepper(seed: int) -> Stepper:
+    """MPE2 ``simple_spread_v3.parallel_env(N=3)`` with its default discrete actions."""
+    from mpe2 import simple_spread_v3
+
+    return _parallel_stepper(simple_spread_v3.parallel_env(N=3), seed)
+
+
+def _vmas_stepper(seed: int) -> Stepper:
+    """VMAS ``navigation``: 1024 environments of 4 agents on the CPU, continuous random actions."""
+    import torch
+    import vmas
+
+    torch.set_num_threads(1)
+    env = vmas.make_env(
+        scenario="navigation",
+        num_envs=VECTOR_ENVS,
+        device="cpu",
+        continuous_actions=True,
+        n_agents=VMAS_AGENTS,
+        seed=seed,
+    )
+    env.reset()
+    pool = [[env.get_random_action(agent) for agent in env.agents] for _ in range(ACTION_POOL)]
+    actions = itertools.cycle(pool)
+    per_step = VECTOR_ENVS * len(env.agents)
+
+    def step() -> int:
+        env.step(next(actions))
+        return per_step
+
+    return step
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One benchmark figure."""
+
+    name: str
+    """Its key in the JSON line."""
+    unit: str
+    setup: str
+    """What is timed, for the readable line."""
+    make: Callable[[int], Stepper]
+    """Builds the environment from a seed and returns one timed iteration."""
+    peer: bool = False
+    """A peer simulator from the ``bench`` extra: not installed means ``null``, not an error."""
+
+
+FIGURES: tuple[Figure, ...] = (
+    Figure(
+        "vector_agent_steps_per_s",
+        "agent-steps/s",
+        f"core World(EnvConfig(), {VECTOR_ENVS}, auto_reset='env'), 1 agent/3 movers/3 static, step + observe",
+        _vector_stepper,
+    ),
+    Figure(
+        "parallel_single_steps_per_s",
+        "steps/s",
+        "marine_pz.parallel_env(), 1 agent/3 movers/3 static, resets included",
+        _marine_single_stepper,
+    ),
+    Figure(
+        "parallel_multi_agent_steps_per_s",
+        "agent-steps/s",
+        "marine_pz.parallel_env(n_agents=8, n_movers=0, n_static=3), resets included",
+        _marine_multi_stepper,
+    ),
+    Figure(
+        "mpe2_simple_spread_agent_steps_per_s",
+        "agent-steps/s",
+        "mpe2 simple_spread_v3.parallel_env(N=3), discrete, resets included",
+        _mpe2_stepper,
+        peer=True,
+    ),
+    Figure(
+        "vmas_navigation_agent_steps_per_s",
+        "agent-steps/s",
+        f"vmas navigation, {VECTOR_ENVS} envs x {VMAS_AGENTS} agents, cpu, continuous, no resets",
+        _vmas_stepper,
+        peer=True,
+    ),
+)
+FIGURE_NAMES = tuple(f.name for f in FIGURES)
+
+
+def run_figure(figure: Figure, seconds: float, seed: int = 0) -> float | None:
+    """Build and time one figure.
+
+    Args:
+        figure: the figure.
+        seconds: timed wall-clock seconds.
+        seed: seed of the environment and of its random actions.
+
+    Returns:
+        The rate, or None when the figure is a peer that is not installed.
+    """
+    try:
+        step = figure.make(seed)
+    except ImportError as err:
+        if not figure.peer:
+            raise
+        print(f"{figure.name}: null ({err.name or err} not installed; {PEER_EXTRA} installs it)", flush=True)
+        return None
+    rate = time_steps(step, seconds)
+    print(f"{figure.name}: {rate:,.0f} {figure.unit}  [{figure.setup}; {seconds:g} s timed]", flush=True)
+    return rate
+
+
+def machine_info() -> dict[str, Any]:
+    """The machine and the software versions the figures were measured on."""
+    info: dict[str, Any] = {
+        "processor": platform.processor() or platform.machine(),
+        "platform": platform.platform(),
+        "cpu_count": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "threads": {var: os.environ.get(var) for var in _THREAD_VARS},
+    }
+    try:
+        import torch
+    except ImportError:
+        info["torch"] = None
+    else:
+        info["torch"] = torch.__version__
+        info["torch_threads"] = torch.get_num_threads()
+    return info
+
+
+def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m marine_pz.bench",
+        description="Single-thread throughput of marine_pz (batched core and PettingZoo env) and of MPE2 and VMAS.",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON line with every figure, last")
+    parser.add_argument(
+        "--seconds", type=float, default=3.0, help="timed wall-clock seconds per figure, after a warm-up (default 3)"
+    )
+    parser.add_argument(
+        "--only",
+        action="append",
+        choices=FIGURE_NAMES,
+        metavar="NAME",
+        help=f"run only this figure (repeatable); one of: {', '.join(FIGURE_NAMES)}",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the environments and actions (default 0)")
+    args = parser.parse_args(argv)
+    if not args.seconds > 0:
+        parser.error(f"--seconds must be positive, got {args.seconds}")
+    return args
+
+
+def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
+    """Run the benchmark and print its lines.
+
+    Args:
+        argv: command-line arguments (``sys.argv[1:]`` if None).
+
+    Returns:
+        The figures by name (None for a peer not installed), plus ``"machine"``.
+    """
+    args = _parse_args(argv)
+    _set_torch_threads()
+    machine = machine_info()
+    print(
+        f"machine: {machine['processor']}, {machine['cpu_count']} CPUs, {machine['platform']}; "
+        f"python {machine['python']}, numpy {machine['numpy']}, torch {machine['torch']}; "
+        f"one thread (OMP_NUM_THREADS={machine['threads']['OMP_NUM_THREADS']})",
+        flush=True,
+    )
+    selected = [f for f in FIGURES if args.only is None or f.name in args.only]
+    results: dict[str, Any] = {f.name: run_figure(f, args.seconds, args.seed) for f in selected}
+    results["machine"] = machine
+    if args.json:
+        print(json.dumps(results), flush=True)
+    return results
+
+
+def _restart_with_thread_limits() -> None:
+    """Re-run this command in a fresh process when numpy was loaded before the thread limits were set."""
+    if _PRELOADED_UNLIMITED:
+        sys.stdout.flush()
+        os.execv(sys.executable, [sys.executable, "-m", "marine_pz.bench", *sys.argv[1:]])
+
+
+if __name__ == "__main__":
+    _restart_with_thread_limits()
+    main()

@@ -1,0 +1,241 @@
+"""The batched simulator: spawning, movers, episode ends, determinism, auto-reset (SPEC §2-4, §9)."""
+
+import numpy as np
+import pytest
+
+from marine_pz.core.config import EnvConfig
+from marine_pz.core.world import OUTCOME_NAMES, World
+
+KEEP = 0
+
+
+def world(n_envs=1, seed=0, **fields) -> World:
+    w = World(EnvConfig.from_flat(**fields), n_envs, rng=np.random.default_rng(seed))
+    w.reset()
+    return w
+
+
+def place(w: World, e: int, i: int, x: float, y: float, heading: float = 0.0, speed: float = 1.0) -> None:
+    w.x[e, i], w.y[e, i], w.heading[e, i], w.speed[e, i], w.rudder[e, i], w.rate[e, i] = x, y, heading, speed, 0, 0
+
+
+def clear_statics(w: World) -> None:
+    w.static_x[:], w.static_y[:] = -1000.0, -1000.0
+
+
+def test_spawning_never_starts_won_or_lost():
+    w = world(2000, n_agents=3)
+    c = w.config.world
+    ax, ay = w.x[:, :3], w.y[:, :3]
+    lo, hi = c.spawn_margin, c.arena_size - c.spawn_margin
+    for arr in (ax, ay, w.goal_x, w.goal_y, w.static_x, w.static_y):
+        assert arr.min() >= lo and arr.max() <= hi
+    d_goal = np.hypot(ax - w.goal_x, ay - w.goal_y)
+    assert d_goal.min() > c.goal_radius
+    d_static = np.hypot(ax[..., None] - w.static_x[:, None], ay[..., None] - w.static_y[:, None])
+    assert d_static.min() > c.hitbox_radius
+    d_ship = np.hypot(ax[..., None] - w.x[:, None], ay[..., None] - w.y[:, None])
+    d_ship[:, np.arange(3), np.arange(3)] = np.inf
+    assert d_ship.min() > c.hitbox_radius
+    # Agent speeds on the 0.5 m/s lattice of [1, 5], rudder 0; movers' rudder in [-20, 20], speed in [1, 5].
+    assert set(np.unique(w.speed[:, :3])) <= set(np.arange(1.0, 5.01, 0.5)) and not w.rudder[:, :3].any()
+    assert np.abs(w.rudder[:, 3:]).max() <= 20 and w.speed[:, 3:].min() >= 1 and w.speed[:, 3:].max() <= 5
+    assert w.alive.all() and not w.steps.any()
+
+
+def test_too_dense_a_world_fails_loudly():
+    w = World(EnvConfig.from_flat(arena_size=60.0, n_static=40), 1, rng=np.random.default_rng(0))
+    with pytest.raises(RuntimeError, match="too dense"):
+        w.reset()
+
+
+def outcome_after_one_step(setup) -> str | None:
+    w = world(n_movers=1, n_static=1, n_agents=2)
+    clear_statics(w)
+    for i in range(3):
+        place(w, 0, i, 500 + 100 * i, 500)  # every ship far away and outside the arena...
+    w.alive[:] = True
+    w.goal_x[:], w.goal_y[:] = -500.0, -500.0
+    place(w, 0, 1, 50, 300)  # ...except agent 1, parked harmlessly
+    setup(w)
+    result = w.step(np.full((1, 2), KEEP))
+    return OUTCOME_NAMES[result.outcome[0, 0]], result
+
+
+def test_outcome_order_wall_before_static_before_ship_before_goal():
+    def wall_static_ship_goal(w):
+        place(w, 0, 0, 2, 100, heading=270, speed=5)  # ends at x = -3: outside
+        w.static_x[0, 0], w.static_y[0, 0] = 0.0, 105.0
+        place(w, 0, 2, 0, 95, heading=0, speed=0)  # a mover within the hitbox after the step
+        w.goal_x[0, 0], w.goal_y[0, 0] = 0.0, 100.0
+
+    assert outcome_after_one_step(wall_static_ship_goal)[0] == "wall"
+
+    def static_ship_goal(w):
+        place(w, 0, 0, 100, 100, heading=90, speed=5)  # ends at (105, 100)
+        w.static_x[0, 0], w.static_y[0, 0] = 110.0, 100.0
+        place(w, 0, 2, 105, 110, speed=0)
+        w.goal_x[0, 0], w.goal_y[0, 0] = 105.0, 95.0
+
+    assert outcome_after_one_step(static_ship_goal)[0] == "static"
+
+    def ship_goal(w):
+        place(w, 0, 0, 100, 100, heading=90, speed=5)
+        place(w, 0, 2, 115, 100, speed=0)
+        w.goal_x[0, 0], w.goal_y[0, 0] = 105.0, 110.0
+
+    assert outcome_after_one_step(ship_goal)[0] == "ship"
+
+    def goal_only(w):
+        place(w, 0, 0, 100, 100, heading=90, speed=5)
+        w.goal_x[0, 0], w.goal_y[0, 0] = 105.0 + 14.9, 100.0
+
+    name, result = outcome_after_one_step(goal_only)
+    assert name == "goal" and result.reward[0, 0] == 5 and result.terminated[0, 0] and not result.truncated[0, 0]
+
+
+def test_hitbox_and_goal_radius_are_inclusive():
+    def hitbox(w):
+        place(w, 0, 0, 100, 100, heading=90, speed=1)  # ends at (101, 100)
+        w.static_x[0, 0], w.static_y[0, 0] = 114.0, 100.0  # exactly 13 m
+
+    name, result = outcome_after_one_step(hitbox)
+    assert name == "static" and result.reward[0, 0] == -1
+
+
+def test_two_agents_colliding_both_end_with_ship():
+    w = world(n_agents=2, n_movers=0, n_static=0)
+    place(w, 0, 0, 100, 100, heading=90, speed=5)
+    place(w, 0, 1, 120, 100, heading=270, speed=5)
+    result = w.step(np.zeros((1, 2), int))
+    assert [OUTCOME_NAMES[o] for o in result.outcome[0]] == ["ship", "ship"]
+    assert (result.reward[0] == -1).all() and result.env_done[0] and not w.alive.any()
+
+
+def test_timeout_is_a_truncation_and_a_collision_at_the_last_step_is_not():
+    w = world(max_steps=5, n_movers=0, n_static=1, n_agents=2)
+    clear_statics(w)
+    place(w, 0, 0, 100, 100, heading=0, speed=1)
+    place(w, 0, 1, 200, 100, heading=90, speed=1)
+    w.goal_x[0], w.goal_y[0] = 300.0, 300.0
+    for _ in range(4):
+        result = w.step(np.zeros((1, 2), int))
+        assert not result.outcome.any()
+    w.static_x[0, 0], w.static_y[0, 0] = 217.0, 100.0  # agent 1, at x = 204 after step 4, reaches it at step 5
+    result = w.step(np.zeros((1, 2), int))
+    assert [OUTCOME_NAMES[o] for o in result.outcome[0]] == ["timeout", "static"]
+    assert result.truncated[0].tolist() == [True, False] and result.terminated[0].tolist() == [False, True]
+    assert result.reward[0].tolist() == [0.0, -1.0] and result.steps[0].tolist() == [5, 5]
+
+
+def test_finished_agents_leave_the_world():
+    w = world(n_agents=2, n_movers=0, n_static=0)
+    place(w, 0, 0, 100, 100, heading=0, speed=1)
+    w.goal_x[0, 0], w.goal_y[0, 0] = 100.0, 110.0  # agent 0 reaches its goal at once
+    place(w, 0, 1, 130, 101, heading=270, speed=5)
+    w.goal_x[0, 1], w.goal_y[0, 1] = 300.0, 300.0
+    first = w.step(np.zeros((1, 2), int))
+    assert OUTCOME_NAMES[first.outcome[0, 0]] == "goal" and w.alive[0].tolist() == [False, True]
+    x0, y0 = w.x[0, 0], w.y[0, 0]
+    for _ in range(6):  # agent 1 sails through where agent 0 stopped
+        result = w.step(np.zeros((1, 2), int))
+        assert not result.outcome[0, 1]
+    assert (w.x[0, 0], w.y[0, 0]) == (x0, y0)
+    grid = w.observe()
+    assert not grid[0, 0].any()
+    assert (w.classes[0, 1, 0] == 0) and not w.in_horizon[0, 1, 0]
+
+
+def test_movers_wrap_to_the_opposite_edge():
+    w = world(2, n_agents=1, n_movers=2, n_static=0)
+    place(w, 0, 1, 349, 100, heading=90, speed=5)  # leaves east
+    place(w, 1, 2, 100, 2, heading=180, speed=5)  # leaves south
+    w.mover_behavior[:] = 1  # constant: no rudder change
+    w._random_mover[:] = False
+    w.step(np.zeros((2, 1), int))
+    assert w.x[0, 1] == 0.0 and 0 <= w.y[0, 1] <= 350 and w.heading[0, 1] == 90 and w.speed[0, 1] == 5
+    assert w.y[1, 2] == 350.0 and 0 <= w.x[1, 2] <= 350 and w.heading[1, 2] == 180
+
+
+def test_random_movers_redraw_their_rudder_5_percent_of_steps():
+    w = world(400, n_movers=3, n_static=0, max_steps=10_000)
+    changes = 0
+    for _ in range(50):
+        before = w.rudder[:, 1:].copy()
+        w.step(np.zeros((400, 1), int))
+        changes += np.count_nonzero(w.rudder[:, 1:] != before)
+    assert changes / (400 * 3 * 50) == pytest.approx(0.05, abs=0.01)
+
+
+def test_constant_movers_keep_their_rudder():
+    w = world(50, mover_behavior="constant", n_static=0, max_steps=10_000)
+    assert not w.rudder[:, 1:].any()
+    headings = w.heading[:, 1:].copy()
+    for _ in range(20):
+        w.step(np.zeros((50, 1), int))
+    np.testing.assert_allclose(w.heading[:, 1:], headings)
+
+
+def test_same_seed_same_actions_same_world():
+    def run(seed):
+        w = World(EnvConfig.from_flat(n_agents=3), 16, rng=np.random.default_rng(seed), auto_reset="env")
+        w.reset()
+        acts = np.random.default_rng(99).integers(0, 5, (200, 16, 3))
+        out = []
+        for a in acts:
+            r = w.step(a)
+            out.append((w.observe(), r.reward, r.outcome, w.x.copy()))
+        return out
+
+    a, b, c = run(5), run(5), run(6)
+    for x, y in zip(a, b, strict=False):
+        for u, v in zip(x, y, strict=False):
+            np.testing.assert_array_equal(u, v)
+    assert any(not np.array_equal(x[0], z[0]) for x, z in zip(a, c, strict=False))
+
+
+def test_auto_reset_env_restarts_finished_environments():
+    w = World(EnvConfig.from_flat(max_steps=3), 4, rng=np.random.default_rng(0), auto_reset="env")
+    w.reset()
+    for _ in range(3):
+        result = w.step(np.zeros((4, 1), int))
+    assert result.env_done.all() and (result.outcome != 0).all()
+    assert w.alive.all() and not w.steps.any()  # started anew
+
+
+def test_auto_reset_ship_respawns_only_the_finished_ship():
+    w = World(
+        EnvConfig.from_flat(n_agents=2, n_movers=0, n_static=0), 1, rng=np.random.default_rng(0), auto_reset="ship"
+    )
+    w.reset()
+    place(w, 0, 0, 100, 100, heading=0, speed=1)
+    w.goal_x[0, 0], w.goal_y[0, 0] = 100.0, 110.0
+    place(w, 0, 1, 250, 250, heading=0, speed=1)
+    w.goal_x[0, 1], w.goal_y[0, 1] = 20.0, 20.0
+    result = w.step(np.zeros((1, 2), int))
+    assert OUTCOME_NAMES[result.outcome[0, 0]] == "goal" and not result.env_done[0]
+    assert w.alive.all() and w.steps[0].tolist() == [0, 1]
+    assert (w.x[0, 1], w.y[0, 1]) == pytest.approx((250, 251))
+    assert np.hypot(w.x[0, 0] - w.goal_x[0, 0], w.y[0, 0] - w.goal_y[0, 0]) > 15
+
+
+def test_bad_actions_are_rejected():
+    w = world(2)
+    for bad in (np.full((2, 1), 5), np.full((2, 1), -1), np.full((2, 1), 1.5), np.zeros((1, 1), int)):
+        with pytest.raises(ValueError, match="actions"):
+            w.step(bad)
+
+
+def test_soak_1e5_random_steps():
+    w = World(EnvConfig.from_flat(n_agents=2, n_movers=3), 250, rng=np.random.default_rng(3), auto_reset="env")
+    w.reset()
+    rng = np.random.default_rng(4)
+    outcomes = np.zeros(6, int)
+    for _ in range(400):  # 250 environments × 400 steps = 1e5 environment steps
+        result = w.step(rng.integers(0, 5, (250, 2)))
+        grid = w.observe()
+        assert grid.dtype == np.float32 and np.isfinite(grid).all()
+        assert grid.min() >= -1.0 and grid.max() <= 1.0
+        assert np.isfinite(w.x).all() and np.isfinite(w.heading).all()
+        outcomes += np.bincount(result.outcome.ravel(), minlength=6)
+    assert outcomes[1:].all()  # every outcome happened

@@ -1,0 +1,219 @@
+"""The PettingZoo ParallelEnv and AEC env: the library's own checkers, determinism, bad input, agreement with the
+batched core."""
+
+import itertools
+import pickle
+
+import numpy as np
+import pytest
+from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
+
+import marine_pz
+from marine_pz.core.config import EnvConfig
+from marine_pz.core.world import World
+
+
+def test_default_is_the_papers_single_learner_world():
+    env = marine_pz.parallel_env()
+    assert env.possible_agents == ["ship_0"]
+    c = env.config.world
+    assert (c.n_movers, c.n_static, c.arena_size, env.config.colreg.colregs) == (3, 3, 350.0, True)
+    space = env.observation_space("ship_0")
+    assert space.shape == (208,) and space.dtype == np.float32 and space.low.min() == -1 and space.high.max() == 1
+    assert env.action_space("ship_0").n == 5
+
+
+def test_parallel_api():
+    parallel_api_test(marine_pz.parallel_env(), num_cycles=500)
+    parallel_api_test(marine_pz.parallel_env(n_agents=8, n_movers=0, n_static=3), num_cycles=300)
+
+
+def test_parallel_seed():
+    parallel_seed_test(lambda: marine_pz.parallel_env(n_agents=3), num_cycles=200)
+
+
+def test_aec_api():
+    api_test(marine_pz.env(), num_cycles=300)
+    api_test(marine_pz.env(n_agents=4, n_movers=1), num_cycles=200)
+
+
+def rollout(env, seed, steps=150, action_seed=0):
+    rng = np.random.default_rng(action_seed)
+    obs, infos = env.reset(seed=seed)
+    trace = [(obs, infos)]
+    for _ in range(steps):
+        if not env.agents:
+            obs, infos = env.reset()
+            trace.append((obs, infos))
+            continue
+        trace.append(env.step({a: int(rng.integers(5)) for a in env.agents}))
+    return trace
+
+
+def assert_same(a, b):
+    if isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert_same(a[k], b[k])
+    elif isinstance(a, (tuple, list)):
+        assert len(a) == len(b)
+        for x, y in zip(a, b, strict=False):
+            assert_same(x, y)
+    elif isinstance(a, np.ndarray):
+        np.testing.assert_array_equal(a, b)
+    else:
+        assert a == b
+
+
+def test_multi_step_determinism():
+    a = rollout(marine_pz.parallel_env(n_agents=4), seed=3, steps=400)
+    b = rollout(marine_pz.parallel_env(n_agents=4), seed=3, steps=400)
+    assert_same(a, b)
+    c = rollout(marine_pz.parallel_env(n_agents=4), seed=4, steps=10)
+    assert not np.array_equal(a[0][0]["ship_0"], c[0][0]["ship_0"])
+
+
+def test_infos_describe_each_ship():
+    env = marine_pz.parallel_env(n_agents=3, n_movers=2)
+    _, infos = env.reset(seed=0)
+    for agent, info in infos.items():
+        assert {"x", "y", "heading", "speed", "rudder", "outcome", "steps", "colregs"} <= set(info)
+        assert info["outcome"] is None and info["steps"] == 0
+        i = env.possible_agents.index(agent)
+        assert (info["x"], info["y"]) == (env.world.x[0, i], env.world.y[0, i])
+        for name, cls in info["colregs"].items():
+            assert name in ("ship_0", "ship_1", "ship_2", "mover_0", "mover_1") and name != agent
+            assert cls in (None, "head_on", "overtaking", "give_way", "stand_on")
+
+
+def test_colreg_classes_of_ships_within_the_horizon():
+    scenario = {
+        "ships": [
+            {"role": "agent", "x": 175, "y": 100, "heading": 0, "speed": 3, "goal": [175, 330]},
+            {"role": "agent", "x": 175, "y": 200, "heading": 180, "speed": 3, "goal": [175, 20]},
+            {"role": "mover", "behavior": "constant", "x": 50, "y": 330, "heading": 90, "speed": 2},
+        ]
+    }
+    env = marine_pz.parallel_env(scenario=scenario)
+    _, infos = env.reset(seed=0)
+    assert infos["ship_0"]["colregs"] == {"ship_1": "head_on"}  # mover_0 is 263 m away
+    assert infos["ship_1"]["colregs"] == {"ship_0": "head_on"}
+
+
+def test_agents_leave_when_they_finish_and_the_episode_ends_with_the_last():
+    env = marine_pz.parallel_env(n_agents=6, n_movers=0, max_steps=300)
+    env.reset(seed=1)
+    seen_outcomes = set()
+    n_agents = [len(env.agents)]
+    while env.agents:
+        acting = list(env.agents)
+        obs, rew, term, trunc, infos = env.step({a: 4 for a in acting})  # everyone circles to starboard
+        assert set(obs) == set(rew) == set(term) == set(trunc) == set(infos) == set(acting)
+        for a in acting:
+            if term[a] or trunc[a]:
+                assert a not in env.agents and infos[a]["outcome"] is not None
+                seen_outcomes.add(infos[a]["outcome"])
+            else:
+                assert a in env.agents and infos[a]["outcome"] is None
+        n_agents.append(len(env.agents))
+    assert n_agents[0] == 6 and n_agents[-1] == 0 and all(a >= b for a, b in itertools.pairwise(n_agents))
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step({})
+
+
+@pytest.mark.parametrize(
+    ("actions", "message"),
+    [
+        ({"ship_0": 0, "ship_9": 0}, "unknown agent 'ship_9'"),
+        ({"ship_0": 5}, "integer in \\[0, 5\\)"),
+        ({"ship_0": -1}, "integer in \\[0, 5\\)"),
+        ({"ship_0": 1.5}, "integer"),
+        ({"ship_0": "left"}, "integer"),
+        ({}, "no action for live agent"),
+    ],
+)
+def test_bad_actions_name_the_problem(actions, message):
+    env = marine_pz.parallel_env()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=message):
+        env.step(actions)
+
+
+def test_actions_for_finished_agents_are_refused():
+    env = marine_pz.parallel_env(n_agents=2, n_movers=0, n_static=0)
+    env.reset(seed=0)
+    while len(env.agents) == 2:
+        env.step({a: 4 for a in env.agents})
+    if env.agents:
+        gone = next(a for a in env.possible_agents if a not in env.agents)
+        with pytest.raises(ValueError, match="already finished"):
+            env.step({gone: 0, **{a: 0 for a in env.agents}})
+
+
+def test_numpy_actions_are_accepted():
+    env = marine_pz.parallel_env()
+    env.reset(seed=0)
+    env.step({"ship_0": np.int64(3)})
+    env.step({"ship_0": np.array(4)})
+    assert env.world.rudder[0, 0] == 0.0  # -5 then +5
+
+
+def test_bad_config_and_spaces():
+    with pytest.raises(TypeError, match="n_ship"):
+        marine_pz.parallel_env(n_ship=3)
+    with pytest.raises(ValueError, match="horizon"):
+        marine_pz.parallel_env(horizon=-1.0)
+    with pytest.raises(ValueError, match="render_mode"):
+        marine_pz.parallel_env(render_mode="video")
+    env = marine_pz.parallel_env()
+    with pytest.raises(ValueError, match="unknown agent"):
+        env.observation_space("mover_0")
+
+
+def test_parallel_env_agrees_with_the_batched_core():
+    env = marine_pz.parallel_env(n_agents=2, n_movers=2)
+    obs, _ = env.reset(seed=7)
+    world = World(EnvConfig.from_flat(n_agents=2, n_movers=2), 1, rng=np.random.default_rng(7))
+    world.reset()
+    grids = world.observe()
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        for i, a in enumerate(env.possible_agents):
+            if a in obs:
+                np.testing.assert_array_equal(obs[a], grids[0, i])
+        if not env.agents:
+            break
+        actions = {a: int(rng.integers(5)) for a in env.agents}
+        obs, rew, term, trunc, _ = env.step(actions)
+        act = np.array([[actions.get(a, 0) for a in env.possible_agents]])
+        result = world.step(act)
+        grids = world.observe()
+        for i, a in enumerate(env.possible_agents):
+            if a in rew:
+                assert rew[a] == result.reward[0, i] and term[a] == result.terminated[0, i]
+                assert trunc[a] == result.truncated[0, i]
+        np.testing.assert_array_equal(env.world.x, world.x)
+
+
+def test_soak_1e5_agent_steps():
+    env = marine_pz.parallel_env(n_agents=8, n_movers=2, n_static=3)
+    space = env.observation_space("ship_0")
+    rng = np.random.default_rng(11)
+    obs, _ = env.reset(seed=11)
+    done = 0
+    while done < 100_000:
+        if not env.agents:
+            obs, _ = env.reset()
+        obs, _rew, _term, _trunc, _infos = env.step({a: int(rng.integers(5)) for a in env.agents})
+        done += len(obs)
+        for o in obs.values():
+            assert o.dtype == np.float32 and np.isfinite(o).all() and space.contains(o)
+
+
+def test_env_pickles():
+    env = marine_pz.parallel_env(n_agents=2)
+    env.reset(seed=0)
+    clone = pickle.loads(pickle.dumps(env))
+    a = clone.step({"ship_0": 1, "ship_1": 2})
+    b = env.step({"ship_0": 1, "ship_1": 2})
+    assert_same(a, b)

@@ -1,0 +1,79 @@
+"""``python -m marine_pz.bench``: its JSON line, ``--only`` and the ``null`` of a peer that is not installed.
+
+No timing thresholds: the figures depend on the machine; only their presence and type are checked.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+FIGURES = (
+    "vector_agent_steps_per_s",
+    "parallel_single_steps_per_s",
+    "parallel_multi_agent_steps_per_s",
+    "mpe2_simple_spread_agent_steps_per_s",
+    "vmas_navigation_agent_steps_per_s",
+)
+TIMEOUT_S = 300
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m marine_pz.bench ARGS`` on one thread and return the finished process."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.run(
+        [sys.executable, *args], capture_output=True, text=True, env=env, timeout=TIMEOUT_S, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def _last_json(proc: subprocess.CompletedProcess[str]) -> dict:
+    """The JSON object on the last stdout line."""
+    lines = proc.stdout.strip().splitlines()
+    assert lines, proc.stderr
+    return json.loads(lines[-1])
+
+
+def _assert_positive_float(value: object, name: str) -> None:
+    assert isinstance(value, float), f"{name} = {value!r}"
+    assert value > 0.0, f"{name} = {value!r}"
+
+
+def test_json_has_every_figure_as_a_positive_number() -> None:
+    proc = _run("-m", "marine_pz.bench", "--json", "--seconds", "0.2")
+    result = _last_json(proc)
+    for name in FIGURES:
+        _assert_positive_float(result.get(name), name)
+    assert isinstance(result["machine"], dict)
+    assert result["machine"]["cpu_count"] == os.cpu_count()
+    readable = proc.stdout.strip().splitlines()[:-1]
+    assert any(line.startswith("machine:") for line in readable)
+    for name in FIGURES:
+        assert any(line.startswith(f"{name}:") for line in readable), name
+
+
+@pytest.mark.parametrize("name", ["vector_agent_steps_per_s", "parallel_single_steps_per_s"])
+def test_only_runs_that_figure(name: str) -> None:
+    result = _last_json(_run("-m", "marine_pz.bench", "--json", "--seconds", "0.1", "--only", name))
+    assert set(result) == {name, "machine"}
+    _assert_positive_float(result[name], name)
+
+
+def test_missing_peer_is_null_with_a_note() -> None:
+    code = (
+        "import sys; sys.modules['mpe2'] = None; sys.modules['vmas'] = None\n"
+        "from marine_pz.bench import main\n"
+        "main(sys.argv[1:])"
+    )
+    peers = FIGURES[3:]
+    only = [arg for peer in peers for arg in ("--only", peer)]
+    proc = _run("-c", code, "--json", "--seconds", "0.1", *only)
+    result = _last_json(proc)
+    assert set(result) == {*peers, "machine"}
+    assert all(result[peer] is None for peer in peers)
+    assert proc.stdout.count('pip install "marine_pz[bench]"') == len(peers)
