@@ -64,19 +64,10 @@ class GridLayout:
         return len(self.centers)
 
     @property
-    def centers_f32(self) -> tuple[np.ndarray, np.ndarray]:
-        """The cell centres' x and y as float32 arrays (for the wall test)."""
-        return self._centers_f32
-
-    @property
-    def prediction_times_f32(self) -> np.ndarray:
-        """(1, P, 1, 1, 1) float32 prediction times (s), shaped for the (ray, time, E, A, M) layout."""
-        return self._times_f32
-
-    @property
-    def ray_weights_by_ray(self) -> np.ndarray:
-        """(3, P, 5) float32: ``ray_weights`` with the class code last, for gathering by pair class."""
-        return self._weights_by_ray
+    def prediction_basis(self) -> np.ndarray:
+        """(2, 3, 3·P) float32: maps a ship's [ego x (resp. y), s·sin β, s·cos β] to the x (resp. y) of its
+        prediction points, ray by ray (centre, ψ + cone, ψ - cone), time by time."""
+        return self._prediction_basis
 
     def workspace(self, E: int, A: int, S: int, M: int) -> _Workspace:
         """The reusable buffers of :func:`build_grids` for these sizes (the last few sizes are kept)."""
@@ -88,14 +79,23 @@ class GridLayout:
             cache[key] = _Workspace(self, E, A, S, M)
         return cache[key]
 
+    @property
+    def centers_basis(self) -> np.ndarray:
+        """(3, C+1) float32 rows 1, cx, cy of the cell centres (and zeros for the dump bin), for the wall test."""
+        return self._centers_basis
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "_workspaces", {})
-        object.__setattr__(self, "ray_offsets_4d", self.ray_offsets.reshape(3, 1, 1, 1))
-        dump = np.full_like(self.lookup, self.n_cells)
-        object.__setattr__(self, "_lookup_within", np.concatenate([dump, self.lookup]))
-        object.__setattr__(self, "_centers_f32", tuple(self.centers.T.astype(np.float32)))
-        object.__setattr__(self, "_times_f32", self.prediction_times.astype(np.float32).reshape(1, -1, 1, 1, 1))
-        object.__setattr__(self, "_weights_by_ray", np.ascontiguousarray(self.ray_weights.transpose(1, 2, 0)))
+        basis = np.zeros((3, len(self.centers) + 1), np.float32)  # the last column, the dump bin, stays 0
+        basis[0, :-1], basis[1:, :-1] = 1.0, self.centers.T
+        object.__setattr__(self, "_centers_basis", basis)
+        object.__setattr__(self, "_lookup_within", np.concatenate([[self.n_cells], self.lookup]))
+        off = np.deg2rad(self.ray_offsets)[:, None]  # (3, 1)
+        t = self.prediction_times[None, :]  # (1, P)
+        one = np.ones((3, t.size))
+        basis_x = np.stack([one, t * np.cos(off), t * np.sin(off)]).reshape(3, -1)
+        basis_y = np.stack([one, -t * np.sin(off), t * np.cos(off)]).reshape(3, -1)
+        object.__setattr__(self, "_prediction_basis", np.stack([basis_x, basis_y]).astype(np.float32))
 
     @classmethod
     def from_config(cls, config: EnvConfig) -> GridLayout:
@@ -142,37 +142,34 @@ class GridLayout:
     def _cell_index_into(self, ex: np.ndarray, ey: np.ndarray, out: np.ndarray, tmp: _Scratch) -> None:
         """:meth:`cell_index` of 1-D float32 points into ``out`` (int64), with scratch buffers ``tmp``."""
         g = self.config.grid
-        h, d = np.float32(g.horizon), np.float32(g.cell_size)
-        u, v, r2, within, iu, iv = tmp.u, tmp.v, tmp.r2, tmp.within, tmp.iu, tmp.iv
+        h, inv_d = np.float32(g.horizon), np.float32(1.0 / g.cell_size)
+        u, v, r2, within, iu = tmp.u, tmp.v, tmp.r2, tmp.within, tmp.iu
         np.multiply(ex, ex, out=r2)
         np.multiply(ey, ey, out=u)
         r2 += u
         np.less_equal(r2, h * h, out=within)
         if g.cell_mapping == "floor":
-            np.add(ex, h, out=u)
-            np.add(ey, h, out=v)
-            u /= d
-            v /= d
+            # u = (x + h)/d; float32(1/d) rounds up, so a point on a square's edge stays in that square.
+            np.multiply(ex, inv_d, out=u)
+            np.multiply(ey, inv_d, out=v)
+            u += h * inv_d
+            v += h * inv_d + np.float32(1.0)  # +1: row 0 of the lookup is the dump
         else:  # Algorithm 3: sign(m) · closestMultiple(|m|, d) is the lower corner of the cell.
-            for src, dst in ((ex, u), (ey, v)):
+            for src, dst, shift in ((ex, u, 0.0), (ey, v, 1.0)):
                 np.abs(src, out=dst)
-                dst /= d
+                dst *= inv_d
                 dst += np.float32(0.5)
                 np.floor(dst, out=dst)
                 dst *= np.sign(src)
-                dst += h / d
-        # Within the horizon u, v are in [0, n], where truncation is floor; the lookup is (n+1)² wide.
-        # Clamping keeps far points' indices in range; the second half of ``lookup_within`` is the lookup
-        # of points within the horizon, the first half sends every other point to the dump bin.
-        n = np.float32(g.cells_per_side)
-        for w in (u, v):
-            np.maximum(w, np.float32(0.0), out=w)
-            np.minimum(w, n, out=w)
+                dst += np.float32(g.horizon / g.cell_size + shift)
+        # Within the horizon u, v are in [0, n] and the square's lookup index ix·(n+1) + iy + 1 is in range;
+        # every other point is sent to index 0, the dump. Float32 holds these integers exactly.
+        np.floor(u, out=u)
+        np.floor(v, out=v)
+        u *= np.float32(self.side)
+        u += v
+        u *= within
         np.copyto(iu, u, casting="unsafe")
-        np.copyto(iv, v, casting="unsafe")
-        iu *= self.side
-        iu += iv
-        iu += within * self.lookup.size
         self._lookup_within.take(iu, out=out, mode="clip")
 
     @property
@@ -215,9 +212,10 @@ def build_grids(
         own_x, own_y, own_heading: ``(E, A)`` observer positions (m) and headings (deg).
         goal_x, goal_y: ``(E, A)`` each observer's goal (m).
         static_x, static_y: ``(E, S)`` static obstacles (m).
-        ship_x, ship_y, ship_heading, ship_speed: ``(E, M)`` moving ships (m, deg, m/s).
-        ship_visible: ``(E, A, M)`` bool, which ships each observer sees (False for itself and for ships that
-            have left the world).
+        ship_x, ship_y, ship_heading, ship_speed: ``(E, A, M)`` each observer's M target ships (m, deg, m/s),
+            or ``(E, M)`` when all observers look at the same ships.
+        ship_visible: ``(E, A, M)`` bool, which targets each observer sees (False for itself and for ships
+            that have left the world).
         ship_class: ``(E, A, M)`` int8 COLREG codes of each pair (see :mod:`marine_pz.core.colregs`).
         observer_active: ``(E, A)`` bool; inactive observers get an all-zero grid. All active if None.
 
@@ -227,8 +225,10 @@ def build_grids(
     cfg = layout.config
     g = cfg.grid
     E, A = own_x.shape
-    S, M = static_x.shape[1], ship_x.shape[1]
+    S, M = static_x.shape[1], ship_x.shape[-1]
     C = layout.n_cells
+    if ship_x.ndim == 2:  # the same targets for every observer
+        ship_x, ship_y, ship_heading, ship_speed = (a[:, None, :] for a in (ship_x, ship_y, ship_heading, ship_speed))
     ws = layout.workspace(E, A, S, M)
     psi = np.deg2rad(own_heading)[..., None]  # (E, A, 1)
     cos_h, sin_h = np.cos(psi).astype(np.float32), np.sin(psi).astype(np.float32)
@@ -236,8 +236,12 @@ def build_grids(
 
     # Every single point, in the ego frame: the goal, the static obstacles and the other ships (E, A, 1+S+M).
     ex, ey = _to_ego(
-        np.concatenate([goal_x[..., None] - ox, static_x[:, None, :] - ox, ship_x[:, None, :] - ox], axis=-1),
-        np.concatenate([goal_y[..., None] - oy, static_y[:, None, :] - oy, ship_y[:, None, :] - oy], axis=-1),
+        np.concatenate(
+            [goal_x[..., None] - ox, static_x[:, None, :] - ox, np.broadcast_to(ship_x - ox, (E, A, M))], axis=-1
+        ),
+        np.concatenate(
+            [goal_y[..., None] - oy, static_y[:, None, :] - oy, np.broadcast_to(ship_y - oy, (E, A, M))], axis=-1
+        ),
         cos_h,
         sin_h,
     )
@@ -252,55 +256,58 @@ def build_grids(
     if observer_active is not None:
         np.copyto(ex, _FAR, where=~observer_active[..., None])
 
-    # The flat point arrays: the single points, then the prediction cones laid out (3 rays, P times, E, A, M)
-    # so that numpy's inner loops run over the long E·A·M axis (the order of the points does not matter to
-    # the per-cell means).
+    # The flat point arrays: the single points, then the prediction cones (E, A, M, 3 rays, P times). A
+    # prediction is linear in the ship's ego position and velocity, p = m + t·s·(sin, cos)(β + offset) with
+    # β its course relative to the own bow, so all of them are two small matrix products.
     n0 = E * A * (1 + S + M)
-    px, py = ws.ex[n0:].reshape(ws.pred_shape), ws.ey[n0:].reshape(ws.pred_shape)
     ws.ex[:n0], ws.ey[:n0] = ex.ravel(), ey.ravel()
-    course = np.deg2rad(ship_heading[None, :, None, :] - own_heading[None, ..., None] + layout.ray_offsets_4d)
-    speed = ship_speed[None, :, None, :].astype(np.float32)
-    vx = (speed * np.sin(course).astype(np.float32))[:, None]  # (3, 1, E, A, M) m/s, ego frame
-    vy = (speed * np.cos(course).astype(np.float32))[:, None]
-    np.multiply(layout.prediction_times_f32, vx, out=px)
-    np.multiply(layout.prediction_times_f32, vy, out=py)
-    px += mx
-    py += my
-    weights = ws.weights
-    layout.ray_weights_by_ray.take(ship_class, axis=2, out=weights[n0:].reshape(ws.pred_shape))
+    beta = np.deg2rad(ship_heading - own_heading[..., None])  # (E, A, M) rad
+    speed = np.broadcast_to(ship_speed, (E, A, M))
+    features = ws.features  # (E·A·M, 3): [m, s·sin β, s·cos β]
+    features[:, 1] = (speed * np.sin(beta)).ravel()
+    features[:, 2] = (speed * np.cos(beta)).ravel()
+    features[:, 0] = mx.ravel()
+    np.matmul(features, layout.prediction_basis[0], out=ws.ex[n0:].reshape(-1, layout.prediction_basis.shape[2]))
+    features[:, 0] = my.ravel()
+    np.matmul(features, layout.prediction_basis[1], out=ws.ey[n0:].reshape(-1, layout.prediction_basis.shape[2]))
+    weights = ws.weights  # float64, each weight plus ws.tally (see below)
+    ws.ray_weights_tallied.take(ship_class.ravel(), axis=0, out=weights[n0:].reshape(-1, *layout.ray_weights.shape[1:]))
     ex, ey = ws.ex, ws.ey
 
     layout._cell_index_into(ex, ey, ws.flat, ws.scratch)
     ws.flat += ws.owner
+    # One pass for both the sums and the counts: every point weighs w + T, T a power of two larger than
+    # twice the most weights a cell can receive, so a cell's total is Σw + T·n with |Σw| <= n < T/2.
     bins = E * A * (C + 1)  # one dump bin per observer
-    sums = np.bincount(ws.flat, weights=weights, minlength=bins).reshape(E, A, C + 1)[..., :C]
-    counts = np.bincount(ws.flat, minlength=bins).reshape(E, A, C + 1)[..., :C]
+    total = np.bincount(ws.flat, weights=weights, minlength=bins)  # (E·A·(C+1),): contiguous, dump bins too
 
-    # Walls: one weight in each cell whose centre lies outside the arena. The centre's world offset is
-    # (rx, ry) = cx·starboard + cy·bow, starboard = (cos ψ, -sin ψ), bow = (sin ψ, cos ψ).
-    cx, cy = layout.centers_f32
-    rx, ry, tmp, wall, out_y = ws.rx, ws.ry, ws.tmp, ws.wall, ws.wall_y
-    size = cfg.world.arena_size
-    oxf, oyf = ox.astype(np.float32), oy.astype(np.float32)
-    np.multiply(cx, cos_h, out=rx)
-    np.multiply(cy, sin_h, out=tmp)
-    rx += tmp
-    np.multiply(cy, cos_h, out=ry)
-    np.multiply(cx, sin_h, out=tmp)
-    ry -= tmp
-    np.less(rx, -oxf, out=wall)
-    wall |= np.greater(rx, size - oxf, out=out_y)
-    wall |= np.less(ry, -oyf, out=out_y)
-    wall |= np.greater(ry, size - oyf, out=out_y)
+    # Walls: one weight in each cell whose centre lies outside the arena. A centre's world position,
+    # relative to the arena's middle, is a linear map of (1, cx, cy): one small matrix product per axis.
+    # starboard = (cos ψ, -sin ψ), bow = (sin ψ, cos ψ).
+    half = np.float32(0.5 * cfg.world.arena_size)
+    rows = np.empty((E * A, 2, 3), np.float32)
+    rows[:, 0, 0], rows[:, 1, 0] = (own_x.ravel() - half), (own_y.ravel() - half)
+    rows[:, 0, 1], rows[:, 0, 2] = cos_h.ravel(), sin_h.ravel()
+    rows[:, 1, 1], rows[:, 1, 2] = -sin_h.ravel(), cos_h.ravel()
+    wx, wy, wall = ws.rx, ws.ry, ws.wall  # (E·A, C+1): the dump column's basis is 0, never a wall
+    np.matmul(rows[:, 0], layout.centers_basis, out=wx)
+    np.matmul(rows[:, 1], layout.centers_basis, out=wy)
+    np.abs(wx, out=wx)
+    np.abs(wy, out=wy)
+    np.maximum(wx, wy, out=wx)
+    np.greater(wx, half, out=wall)
     if observer_active is not None:
-        wall &= observer_active[..., None]
+        wall.reshape(E, A, C + 1)[...] &= observer_active[..., None]
 
-    grid = np.multiply(wall, np.float32(g.wall_weight), dtype=np.float32)
-    grid += sums
-    n = np.add(counts, wall, out=ws.counts, casting="unsafe")
-    np.maximum(n, np.float32(1.0), out=n)
-    grid /= n
-    return grid
+    wall_total = np.multiply(wall.ravel(), g.wall_weight + ws.tally, out=ws.wall_total)
+    total += wall_total
+    total *= 1.0 / ws.tally  # exact: a power of two
+    n = np.rint(total, out=ws.wall_total)
+    total -= n  # (Σw) / T
+    total *= ws.tally
+    np.maximum(n, 1.0, out=n)
+    total /= n
+    return total.reshape(E, A, C + 1)[..., :C].astype(np.float32)
 
 
 class _Scratch:
@@ -308,7 +315,7 @@ class _Scratch:
 
     def __init__(self, k: int) -> None:
         self.u, self.v, self.r2 = (np.empty(k, np.float32) for _ in range(3))
-        self.iu, self.iv = np.empty(k, np.intp), np.empty(k, np.intp)
+        self.iu = np.empty(k, np.intp)
         self.within = np.empty(k, bool)
 
 
@@ -321,17 +328,22 @@ class _Workspace:
         P = g.n_predictions
         n0 = E * A * (1 + S + M)
         K = n0 + E * A * M * 3 * P  # points per call
-        self.pred_shape = (3, P, E, A, M)
-        self.ex, self.ey, self.weights = (np.empty(K, np.float32) for _ in range(3))
+        self.features = np.empty((E * A * M, 3), np.float32)
+        self.ex, self.ey = np.empty(K, np.float32), np.empty(K, np.float32)
+        # The tally T: a power of two above twice the most weights one cell can get (every point and a wall).
+        self.tally = float(2 ** int(np.ceil(np.log2(2 * (K // max(E * A, 1) + 2)))))
+        self.weights = np.empty(K, np.float64)
+        self.ray_weights_tallied = layout.ray_weights.astype(np.float64) + self.tally  # (5, 3, P)
         self.flat = np.empty(K, np.int64)
         self.scratch = _Scratch(K)
         base = np.arange(E * A, dtype=np.int64).reshape(E, A, 1) * (C + 1)  # each observer's first bin
         self.owner = np.concatenate(
-            [np.broadcast_to(base, (E, A, 1 + S + M)).ravel(), np.broadcast_to(base, self.pred_shape).ravel()]
+            [np.broadcast_to(base, (E, A, 1 + S + M)).ravel(), np.broadcast_to(base, (E, A, M * 3 * P)).ravel()]
         )
         single = np.concatenate(
-            [np.full(k, w, np.float32) for k, w in ((1, g.goal_weight), (S, g.static_weight), (M, g.ship_weight))]
+            [np.full(k, w, np.float64) for k, w in ((1, g.goal_weight), (S, g.static_weight), (M, g.ship_weight))]
         )
-        self.weights[:n0] = np.tile(single, E * A)
-        self.rx, self.ry, self.tmp, self.counts = (np.empty((E, A, C), np.float32) for _ in range(4))
-        self.wall, self.wall_y = np.empty((E, A, C), bool), np.empty((E, A, C), bool)
+        self.weights[:n0] = np.tile(single + self.tally, E * A)
+        self.rx, self.ry = np.empty((E * A, C + 1), np.float32), np.empty((E * A, C + 1), np.float32)
+        self.wall = np.empty((E * A, C + 1), bool)
+        self.wall_total = np.empty(E * A * (C + 1), np.float64)

@@ -118,6 +118,8 @@ class World:
         self.in_horizon = np.zeros((E, A, N), dtype=bool)
         self._eye = np.eye(A, N, dtype=bool)  # agent i is moving ship i
         self._not_self = ~self._eye
+        self._others = np.array([[j for j in range(N) if j != a] for a in range(A)], dtype=np.intp).reshape(A, N - 1)
+        self._rows = np.arange(A)[:, None]
         self._moving = np.ones((E, N), dtype=bool)  # moving ships still in the world; [:, :A] = alive
         self._random_mover = self.mover_behavior == _RANDOM
         ep = config.episode
@@ -363,21 +365,18 @@ class World:
         cfg = self.config
         moving = self._moving
         moving[:, :A] = self.alive
-        visible = (moving[:, None, :] & self._not_self) & self.alive[..., None]  # (E, A, N)
-        ox, oy = self.x[:, :A, None], self.y[:, :A, None]
-        dx, dy = self.x[:, None, :] - ox, self.y[:, None, :] - oy
+        # Each agent's targets: every moving ship but itself, (E, A, N-1).
+        rows, others = self._rows, self._others
+        tx, ty = self.x[:, others], self.y[:, others]
+        heading, speed = self.heading[:, others], self.speed[:, others]
+        visible = moving[:, others] & self.alive[..., None]
+        dx, dy = tx - self.x[:, :A, None], ty - self.y[:, :A, None]
         codes = colregs.classify_batch(
-            dx,
-            dy,
-            self.heading[:, :A, None],
-            self.speed[:, :A, None],
-            self.heading[:, None, :],
-            self.speed[:, None, :],
-            cfg.colreg,
-            cfg.grid.horizon,
+            dx, dy, self.heading[:, :A, None], self.speed[:, :A, None], heading, speed, cfg.colreg, cfg.grid.horizon
         )
-        self.classes = np.where(visible, codes, colregs.NONE).astype(np.int8)
-        self.in_horizon = visible & (dx * dx + dy * dy <= cfg.grid.horizon**2)
+        codes = np.where(visible, codes, colregs.NONE).astype(np.int8)
+        self.classes[:, rows, others] = codes
+        self.in_horizon[:, rows, others] = visible & (dx * dx + dy * dy <= cfg.grid.horizon**2)
         return build_grids(
             self.layout,
             own_x=self.x[:, :A],
@@ -387,12 +386,12 @@ class World:
             goal_y=self.goal_y,
             static_x=self.static_x,
             static_y=self.static_y,
-            ship_x=self.x,
-            ship_y=self.y,
-            ship_heading=self.heading,
-            ship_speed=self.speed,
+            ship_x=tx,
+            ship_y=ty,
+            ship_heading=heading,
+            ship_speed=speed,
             ship_visible=visible,
-            ship_class=self.classes,
+            ship_class=codes,
             observer_active=self.alive,
         )
 
