@@ -23,6 +23,7 @@ Only ``head_on`` and ``give_way`` change the grid's weights (see :mod:`marine_pz
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -90,7 +91,7 @@ def classify_batch(
     phi = np.deg2rad(d_psi)
     wx, wy = np.sin(phi), np.cos(phi)  # the target's course, ego frame
     r = np.hypot(ex, ey)
-    stern_cos = np.cos(np.deg2rad(180.0 - 0.5 * cfg.overtaking_sector))  # cos of the stern sector's edge
+    stern_cos = math.cos(math.radians(180.0 - 0.5 * cfg.overtaking_sector))  # cos of the stern sector's edge
 
     head_on = (np.abs(d_psi) >= 180.0 - cfg.head_on_tolerance - _ANGLE_TOL) & (ey > 0.0)
     # Own ship inside the target's stern sector: the angle between the target's course and the line from

@@ -8,6 +8,8 @@ All functions broadcast over any batch shape, e.g. ``(E, N)`` environments × sh
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from marine_pz.core.config import DynamicsConfig
@@ -52,7 +54,7 @@ def nomoto_step(
     Returns:
         The new ``(heading, rate)``; heading wrapped to [0, 360).
     """
-    decay = np.exp(-cfg.dt / cfg.nomoto_time_constant)
+    decay = math.exp(-cfg.dt / cfg.nomoto_time_constant)
     steady = cfg.nomoto_gain * rudder
     transient = rate - steady
     turned = steady * cfg.dt + transient * cfg.nomoto_time_constant * (1.0 - decay)

@@ -178,12 +178,6 @@ class GridLayout:
         return self.config.grid.cells_per_side + 1
 
 
-def _to_ego(dx: np.ndarray, dy: np.ndarray, cos_h: np.ndarray, sin_h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World offsets -> float32 ego frame of an observer with heading ψ (cos_h, sin_h broadcast to dx)."""
-    dx, dy = dx.astype(np.float32), dy.astype(np.float32)
-    return dx * cos_h - dy * sin_h, dx * sin_h + dy * cos_h
-
-
 _FAR = np.float32(1e6)  # where unseen points are moved, far beyond any horizon
 
 
@@ -234,17 +228,16 @@ def build_grids(
     cos_h, sin_h = np.cos(psi).astype(np.float32), np.sin(psi).astype(np.float32)
     ox, oy = own_x[..., None], own_y[..., None]
 
-    # Every single point, in the ego frame: the goal, the static obstacles and the other ships (E, A, 1+S+M).
-    ex, ey = _to_ego(
-        np.concatenate(
-            [goal_x[..., None] - ox, static_x[:, None, :] - ox, np.broadcast_to(ship_x - ox, (E, A, M))], axis=-1
-        ),
-        np.concatenate(
-            [goal_y[..., None] - oy, static_y[:, None, :] - oy, np.broadcast_to(ship_y - oy, (E, A, M))], axis=-1
-        ),
-        cos_h,
-        sin_h,
-    )
+    # The single points in the ego frame, written straight into the flat point arrays: the goal, the static
+    # obstacles and the other ships, (E, A, 1 + S + M).
+    n0 = E * A * (1 + S + M)
+    ex, ey = ws.ex[:n0].reshape(E, A, 1 + S + M), ws.ey[:n0].reshape(E, A, 1 + S + M)
+    dx = np.concatenate([goal_x[..., None] - ox, static_x[:, None, :] - ox, ship_x - ox], axis=-1)
+    dy = np.concatenate([goal_y[..., None] - oy, static_y[:, None, :] - oy, ship_y - oy], axis=-1)
+    np.multiply(dx, cos_h, out=ex)
+    ex -= dy * sin_h
+    np.multiply(dx, sin_h, out=ey)
+    ey += dy * cos_h
     # A goal beyond the horizon is drawn at the relative objective, along its bearing.
     dist = np.hypot(ex[..., :1], ey[..., :1])
     scale = np.where(dist > g.horizon, np.float32(g.relative_goal_fraction * g.horizon) / dist, np.float32(1.0))
@@ -256,22 +249,19 @@ def build_grids(
     if observer_active is not None:
         np.copyto(ex, _FAR, where=~observer_active[..., None])
 
-    # The flat point arrays: the single points, then the prediction cones (E, A, M, 3 rays, P times). A
-    # prediction is linear in the ship's ego position and velocity, p = m + t·s·(sin, cos)(β + offset) with
-    # β its course relative to the own bow, so all of them are two small matrix products.
-    n0 = E * A * (1 + S + M)
-    ws.ex[:n0], ws.ey[:n0] = ex.ravel(), ey.ravel()
+    # The prediction cones (E, A, M, 3 rays, P times). A prediction is linear in the ship's ego position and
+    # velocity, p = m + t·s·(sin, cos)(β + offset) with β its course relative to the own bow, so all of
+    # them are two small matrix products of the features [m, s·sin β, s·cos β] of each (observer, target).
     beta = np.deg2rad(ship_heading - own_heading[..., None])  # (E, A, M) rad
-    speed = np.broadcast_to(ship_speed, (E, A, M))
-    features = ws.features  # (E·A·M, 3): [m, s·sin β, s·cos β]
-    features[:, 1] = (speed * np.sin(beta)).ravel()
-    features[:, 2] = (speed * np.cos(beta)).ravel()
-    features[:, 0] = mx.ravel()
-    np.matmul(features, layout.prediction_basis[0], out=ws.ex[n0:].reshape(-1, layout.prediction_basis.shape[2]))
-    features[:, 0] = my.ravel()
-    np.matmul(features, layout.prediction_basis[1], out=ws.ey[n0:].reshape(-1, layout.prediction_basis.shape[2]))
+    features = ws.features.reshape(E, A, M, 3)
+    np.multiply(ship_speed, np.sin(beta), out=features[..., 1])
+    np.multiply(ship_speed, np.cos(beta), out=features[..., 2])
+    basis = layout.prediction_basis
+    for k, (flat, m) in enumerate(((ws.ex, mx), (ws.ey, my))):
+        features[..., 0] = m
+        np.matmul(ws.features, basis[k], out=flat[n0:].reshape(-1, basis.shape[2]))
     weights = ws.weights  # float64, each weight plus ws.tally (see below)
-    ws.ray_weights_tallied.take(ship_class.ravel(), axis=0, out=weights[n0:].reshape(-1, *layout.ray_weights.shape[1:]))
+    ws.ray_weights_tallied.take(ship_class.ravel(), axis=0, out=weights[n0:].reshape(E * A * M, basis.shape[2]))
     ex, ey = ws.ex, ws.ey
 
     layout._cell_index_into(ex, ey, ws.flat, ws.scratch)
@@ -333,7 +323,7 @@ class _Workspace:
         # The tally T: a power of two above twice the most weights one cell can get (every point and a wall).
         self.tally = float(2 ** int(np.ceil(np.log2(2 * (K // max(E * A, 1) + 2)))))
         self.weights = np.empty(K, np.float64)
-        self.ray_weights_tallied = layout.ray_weights.astype(np.float64) + self.tally  # (5, 3, P)
+        self.ray_weights_tallied = (layout.ray_weights.astype(np.float64) + self.tally).reshape(5, -1)  # (5, 3·P)
         self.flat = np.empty(K, np.int64)
         self.scratch = _Scratch(K)
         base = np.arange(E * A, dtype=np.int64).reshape(E, A, 1) * (C + 1)  # each observer's first bin

@@ -342,17 +342,15 @@ class World:
         near = (ax - tx) ** 2 + (ay - ty) ** 2 <= w.hitbox_radius**2  # (E, A, S + N)
         near[:, :, S:] &= self._moving[:, None, :]
         near[:, :, S:] &= self._not_self
-        flags = np.stack(
-            [
-                np.maximum(np.abs(ax[..., 0] - half), np.abs(ay[..., 0] - half)) > half,  # wall
-                near[:, :, :S].any(axis=-1),  # static
-                near[:, :, S:].any(axis=-1),  # ship
-                (ax[..., 0] - self.goal_x) ** 2 + (ay[..., 0] - self.goal_y) ** 2 <= w.goal_radius**2,
-                self.steps >= self.config.episode.max_steps,  # timeout
-            ]
-        )
-        flags &= alive
-        return np.where(flags.any(axis=0), flags.argmax(axis=0) + 1, RUNNING).astype(np.int8)
+        # Lowest priority first, so that each condition overrides those after it in SPEC §4's order.
+        outcome = np.where(self.steps >= self.config.episode.max_steps, TIMEOUT, RUNNING)
+        goal = (ax[..., 0] - self.goal_x) ** 2 + (ay[..., 0] - self.goal_y) ** 2 <= w.goal_radius**2
+        outcome = np.where(goal, GOAL, outcome)
+        outcome = np.where(near[:, :, S:].any(axis=-1), SHIP, outcome)
+        outcome = np.where(near[:, :, :S].any(axis=-1), STATIC, outcome)
+        wall = np.maximum(np.abs(ax[..., 0] - half), np.abs(ay[..., 0] - half)) > half
+        outcome = np.where(wall, WALL, outcome)
+        return np.where(alive, outcome, RUNNING).astype(np.int8)
 
     # ------------------------------------------------------------------ observing
     def observe(self) -> np.ndarray:
@@ -405,7 +403,7 @@ def _check_actions(actions: np.ndarray, shape: tuple[int, ...], name: str) -> np
     arr = np.asarray(actions)
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+    if arr.size and arr.dtype.kind not in "iu":
         as_int = arr.astype(np.int64)
         if not np.array_equal(as_int, arr):
             raise ValueError(f"{name} must be integers in [0, 5), got {arr.ravel()[:8]}")
