@@ -128,6 +128,27 @@ class World:
         reward_of[GOAL], reward_of[TIMEOUT] = ep.goal_reward, ep.timeout_reward
         self._reward_of = reward_of
 
+    _STATE_FIELDS = (
+        "x", "y", "heading", "speed", "rudder", "rate", "goal_x", "goal_y",
+        "static_x", "static_y", "alive", "steps", "outcome",
+    )  # fmt: skip
+
+    def get_state(self) -> dict:
+        """A copy of everything that evolves (ship arrays and the random generator), for checkpoints."""
+        state = {name: getattr(self, name).copy() for name in self._STATE_FIELDS}
+        state["rng"] = self.rng.bit_generator.state
+        return state
+
+    def set_state(self, state: dict) -> None:
+        """Restore a :meth:`get_state` copy; shapes must match this world's."""
+        for name in self._STATE_FIELDS:
+            value = np.asarray(state[name])
+            current = getattr(self, name)
+            if value.shape != current.shape:
+                raise ValueError(f"world state field {name!r} has shape {value.shape}, expected {current.shape}")
+            setattr(self, name, value.astype(current.dtype, copy=True))
+        self.rng.bit_generator.state = state["rng"]
+
     # ------------------------------------------------------------------ spawning
     def reset(self, env_mask: np.ndarray | None = None) -> None:
         """Start new episodes in the environments selected by ``env_mask`` ((E,) bool; all if None)."""

@@ -1,0 +1,12 @@
+"""Evaluation: the paper's protocol (outcome rates) and baselines."""
+
+from marine_pz.eval.protocol import (
+    EpisodeRecords,
+    GoalSeeker,
+    PolicyController,
+    RandomController,
+    run_episodes,
+    summarize,
+)
+
+__all__ = ["EpisodeRecords", "GoalSeeker", "PolicyController", "RandomController", "run_episodes", "summarize"]

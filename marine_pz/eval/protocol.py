@@ -1,0 +1,184 @@
+"""The evaluation protocol of the paper (§5.2, Tables 3-4; SPEC §7), batched over environments.
+
+Each of ``episodes`` environments plays one episode from a fixed evaluation seed (disjoint from the
+training streams: evaluation worlds draw from ``[seed, 1]``, training worlds from ``[seed, 0]``). With
+several agents per environment every agent-episode counts. Episodes shorter than ``min_steps`` (20) are
+excluded, as in the paper; the figures without the exclusion are reported too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from marine_pz.core.colregs import wrap180
+from marine_pz.core.config import EnvConfig
+from marine_pz.core.world import OUTCOME_NAMES, World
+
+__all__ = [
+    "Controller",
+    "EpisodeRecords",
+    "GoalSeeker",
+    "PolicyController",
+    "RandomController",
+    "run_episodes",
+    "summarize",
+]
+
+GOAL, WALL, STATIC, SHIP, TIMEOUT = (OUTCOME_NAMES.index(n) for n in ("goal", "wall", "static", "ship", "timeout"))
+
+
+class Controller(Protocol):
+    """Chooses the agents' actions of a batched world."""
+
+    def reset(self, world: World) -> None:
+        """Called once before the episodes start."""
+
+    def actions(self, world: World, grids: np.ndarray) -> np.ndarray:
+        """``(E, A)`` actions from the world and its ``(E, A, C)`` grids."""
+
+
+class PolicyController:
+    """A trained :class:`marine_pz.rl.Policy` with one frame stack per (environment, agent) row."""
+
+    def __init__(self, policy) -> None:
+        self.policy = policy
+        self.stack = None
+
+    def reset(self, world: World) -> None:
+        self.stack = self.policy.new_stack(world.n_envs * world.n_agents)
+
+    def actions(self, world: World, grids: np.ndarray) -> np.ndarray:
+        E, A, C = grids.shape
+        stacked = self.stack.push(grids.reshape(E * A, C))
+        return self.policy.act_batch(stacked).reshape(E, A)
+
+
+class RandomController:
+    """Uniformly random actions (the untrained baseline)."""
+
+    def __init__(self, seed: int = 0) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self, world: World) -> None:
+        pass
+
+    def actions(self, world: World, grids: np.ndarray) -> np.ndarray:
+        return self.rng.integers(0, 5, (world.n_envs, world.n_agents))
+
+
+class GoalSeeker:
+    """Steers straight for the goal at full speed and ignores every obstacle (the no-learning baseline).
+
+    The rudder it wants is ``gain`` degrees per degree of bearing error, clipped to the rudder limit; it
+    moves the rudder one step towards that, and accelerates when the rudder is where it wants it.
+    """
+
+    def __init__(self, gain: float = 1.0) -> None:
+        self.gain = gain
+
+    def reset(self, world: World) -> None:
+        pass
+
+    def actions(self, world: World, grids: np.ndarray) -> np.ndarray:
+        A, d = world.n_agents, world.config.dynamics
+        x, y, heading = world.x[:, :A], world.y[:, :A], world.heading[:, :A]
+        bearing = wrap180(np.degrees(np.arctan2(world.goal_x - x, world.goal_y - y)) - heading)
+        wanted = np.clip(self.gain * bearing, -d.rudder_max, d.rudder_max)
+        rudder = world.rudder[:, :A]
+        half = 0.5 * d.rudder_step
+        actions = np.where(world.speed[:, :A] < d.speed_max, 1, 0)
+        actions = np.where(rudder < wanted - half, 4, actions)
+        return np.where(rudder > wanted + half, 3, actions)
+
+
+@dataclass
+class EpisodeRecords:
+    """The agent-episodes of one evaluation."""
+
+    outcome: np.ndarray
+    """(K,) int outcome codes (``OUTCOME_NAMES``)."""
+    steps: np.ndarray
+    """(K,) int episode lengths."""
+    trajectories: list[np.ndarray] = field(default_factory=list)
+    """Per step, the (E, N, 4) x, y, heading, speed of every moving ship, when recorded."""
+    alive: list[np.ndarray] = field(default_factory=list)
+    """Per step, the (E, A) live agents, when recorded."""
+    classes: list[np.ndarray] = field(default_factory=list)
+    """Per step, the (E, A, N) COLREG codes, when recorded."""
+
+
+def run_episodes(
+    config: EnvConfig,
+    controller: Controller,
+    episodes: int = 500,
+    seed: int = 2023,
+    record: bool = False,
+    world: World | None = None,
+) -> EpisodeRecords:
+    """Play one episode in each of ``episodes`` environments, all stepped together.
+
+    Args:
+        config: the environment config.
+        controller: chooses the actions.
+        episodes: number of environments (each plays one episode).
+        seed: the evaluation seed.
+        record: keep the ships' states and COLREG classes of every step (for plots and the COLREG evaluation).
+        world: an already reset world to use instead (e.g. a scenario); ``config``/``episodes``/``seed`` are
+            then ignored.
+    """
+    if world is None:
+        world = World(config, episodes, rng=np.random.default_rng([seed, 1]))
+        world.reset()
+    controller.reset(world)
+    records = EpisodeRecords(np.zeros(0, int), np.zeros(0, int))
+    outcome = np.zeros((world.n_envs, world.n_agents), int)
+    steps = np.zeros((world.n_envs, world.n_agents), int)
+    grids = world.observe()
+    while world.alive.any():
+        if record:
+            records.trajectories.append(np.stack([world.x, world.y, world.heading, world.speed], -1))
+            records.alive.append(world.alive.copy())
+            records.classes.append(world.classes.copy())
+        result = world.step(controller.actions(world, grids))
+        ended = result.outcome != 0
+        outcome[ended], steps[ended] = result.outcome[ended], result.steps[ended]
+        grids = world.observe()
+    if record:
+        records.trajectories.append(np.stack([world.x, world.y, world.heading, world.speed], -1))
+        records.alive.append(world.alive.copy())
+        records.classes.append(world.classes.copy())
+    records.outcome, records.steps = outcome.ravel(), steps.ravel()
+    return records
+
+
+def summarize(outcome: np.ndarray, steps: np.ndarray, min_steps: int = 20) -> dict[str, float]:
+    """The paper's rows (percentages 0-100) from per-episode outcomes and lengths.
+
+    Episodes shorter than ``min_steps`` are excluded from every figure but ``accuracy_all`` (and
+    ``mean_steps_all``), which count every episode.
+    """
+    outcome, steps = np.asarray(outcome), np.asarray(steps)
+    if outcome.shape != steps.shape or outcome.ndim != 1:
+        raise ValueError(f"outcome and steps must be 1-D of one length, got {outcome.shape} and {steps.shape}")
+    kept = steps >= min_steps
+    n, n_all = int(kept.sum()), outcome.size
+
+    def pct(mask: np.ndarray, total: int) -> float:
+        return 100.0 * float(mask.sum()) / total if total else float("nan")
+
+    k = outcome[kept]
+    return {
+        "episodes": n_all,
+        "excluded": n_all - n,
+        "accuracy": pct(k == GOAL, n),
+        "accuracy_all": pct(outcome == GOAL, n_all),
+        "mean_steps": float(steps[kept].mean()) if n else float("nan"),
+        "mean_steps_all": float(steps.mean()) if n_all else float("nan"),
+        "ship_collision": pct(k == SHIP, n),
+        "static_collision": pct(k == STATIC, n),
+        "wall_collision": pct(k == WALL, n),
+        "timeout": pct(k == TIMEOUT, n),
+    }

@@ -1,0 +1,62 @@
+"""Checkpoint files: written atomically, read with clear errors."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+__all__ = ["CheckpointError", "load_checkpoint", "save_checkpoint"]
+
+FORMAT = "marine_pz.ppo"
+_REQUIRED = ("format", "version", "config", "env_config", "policy", "model")
+
+
+class CheckpointError(ValueError):
+    """A file that is not a usable marine_pz checkpoint."""
+
+
+def save_checkpoint(state: dict[str, Any], path: str | os.PathLike) -> Path:
+    """Write ``state`` to ``path`` atomically: a temporary file in the same folder, then a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(state, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
+    """Read a checkpoint written by :func:`save_checkpoint`.
+
+    Raises:
+        FileNotFoundError: no such file.
+        CheckpointError: the file is truncated, corrupt, or not a marine_pz PPO checkpoint.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"checkpoint {path} does not exist")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # torch raises several types for truncated or foreign files
+        raise CheckpointError(f"checkpoint {path} is not readable (truncated or corrupt?): {err}") from err
+    if not isinstance(state, dict):
+        raise CheckpointError(f"checkpoint {path} holds a {type(state).__name__}, not a marine_pz checkpoint")
+    missing = [k for k in _REQUIRED if k not in state]
+    if missing or state.get("format") != FORMAT:
+        raise CheckpointError(
+            f"checkpoint {path} is not a marine_pz PPO checkpoint (format {state.get('format')!r}, missing {missing})"
+        )
+    if state["version"] != 1:
+        raise CheckpointError(f"checkpoint {path} has format version {state['version']}; this marine_pz reads 1")
+    return state

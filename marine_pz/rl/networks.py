@@ -1,0 +1,51 @@
+"""The actor and critic networks (paper §5.1, Fig. 6)."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+__all__ = ["ACTIVATIONS", "ActorCritic"]
+
+ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+
+
+def _mlp(sizes: list[int], activation: type[nn.Module], out_gain: float) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i, (n_in, n_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
+        last = i == len(sizes) - 2
+        layer = nn.Linear(n_in, n_out)
+        nn.init.orthogonal_(layer.weight, out_gain if last else np.sqrt(2))
+        nn.init.zeros_(layer.bias)
+        layers.append(layer)
+        if not last:
+            layers.append(activation())
+    return nn.Sequential(*layers)
+
+
+class ActorCritic(nn.Module):
+    """Separate actor and critic MLPs of the same hidden structure (paper Fig. 6).
+
+    Args:
+        obs_dim: input size (832 = 4 stacked grids of 208 cells).
+        n_actions: actor outputs (5).
+        hidden: hidden layer sizes (paper: 512, 512, 512).
+        activation: ``"tanh"`` or ``"relu"``.
+    """
+
+    def __init__(self, obs_dim: int, n_actions: int, hidden: tuple[int, ...], activation: str = "tanh") -> None:
+        super().__init__()
+        if activation not in ACTIVATIONS:
+            raise ValueError(f"activation must be one of {sorted(ACTIVATIONS)}, got {activation!r}")
+        act = ACTIVATIONS[activation]
+        self.actor = _mlp([obs_dim, *hidden, n_actions], act, 0.01)
+        self.critic = _mlp([obs_dim, *hidden, 1], act, 1.0)
+
+    def value(self, obs: torch.Tensor) -> torch.Tensor:
+        """(B,) state values."""
+        return self.critic(obs).squeeze(-1)
+
+    def logits(self, obs: torch.Tensor) -> torch.Tensor:
+        """(B, n_actions) action logits."""
+        return self.actor(obs)

@@ -1,0 +1,101 @@
+"""Trained policies, loaded from checkpoints, for any ``marine_pz.parallel_env``."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+import torch
+
+from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
+from marine_pz.rl.frame_stack import FrameStack
+from marine_pz.rl.networks import ActorCritic
+
+__all__ = ["Policy", "load_policy"]
+
+
+class Policy:
+    """A trained actor with a frame stack per agent.
+
+    Args:
+        model: the actor-critic network.
+        obs_dim: cells of one grid (208).
+        frame_stack: grids per network input (4).
+        deterministic: greedy actions (True) or samples of the policy.
+        seed: seed of the sampling generator (only used when not deterministic).
+    """
+
+    def __init__(
+        self, model: ActorCritic, obs_dim: int, frame_stack: int, deterministic: bool = True, seed: int = 0
+    ) -> None:
+        self.model = model.eval()
+        self.obs_dim, self.frame_stack = obs_dim, frame_stack
+        self.deterministic = deterministic
+        self.generator = torch.Generator().manual_seed(seed)
+        self._stacks: dict[str, np.ndarray] = {}
+
+    def reset(self) -> None:
+        """Forget every agent's frame stack (call at the start of each episode)."""
+        self._stacks.clear()
+
+    def act(self, obs: dict[str, np.ndarray]) -> dict[str, int]:
+        """One action per agent from its latest grid; each agent's stack is kept between calls.
+
+        Args:
+            obs: ``{agent: (208,) grid}`` as ``ParallelEnv.reset`` / ``step`` return it.
+        """
+        if not obs:
+            return {}
+        names = list(obs)
+        c = self.obs_dim
+        rows = []
+        for name in names:
+            grid = np.asarray(obs[name], dtype=np.float32)
+            if grid.shape != (c,):
+                raise ValueError(f"observation of {name!r} has shape {grid.shape}, expected ({c},)")
+            stack = self._stacks.get(name)
+            if stack is None:
+                stack = self._stacks[name] = np.zeros(c * self.frame_stack, np.float32)
+            stack[:-c] = stack[c:]
+            stack[-c:] = grid
+            rows.append(stack)
+        actions = self.act_batch(np.stack(rows))
+        return dict(zip(names, actions.tolist(), strict=True))
+
+    def act_batch(self, stacked: np.ndarray) -> np.ndarray:
+        """Actions ``(B,)`` for already stacked observations ``(B, frame_stack · 208)``."""
+        with torch.no_grad():
+            logits = self.model.logits(torch.as_tensor(stacked, dtype=torch.float32))
+            if self.deterministic:
+                return logits.argmax(-1).numpy()
+            u = torch.rand(logits.shape, generator=self.generator).clamp_(1e-12, 1.0)
+            return torch.argmax(logits - torch.log(-torch.log(u)), -1).numpy()
+
+    def new_stack(self, n_rows: int) -> FrameStack:
+        """A frame stack for ``n_rows`` batched rows, matching this policy's input."""
+        return FrameStack(n_rows, self.obs_dim, self.frame_stack)
+
+
+def load_policy(path: str | os.PathLike, deterministic: bool = True, seed: int = 0) -> Policy:
+    """Load the policy of a marine_pz PPO checkpoint.
+
+    Args:
+        path: a checkpoint written by ``training/single_agent.py`` or ``training/shared_ppo.py``.
+        deterministic: greedy actions (default) or samples.
+        seed: seed of the sampling generator.
+
+    Raises:
+        FileNotFoundError: the file does not exist.
+        CheckpointError: a truncated, corrupt or foreign file (the message names the file and the problem).
+    """
+    state = load_checkpoint(path)
+    spec: dict[str, Any] = state["policy"]
+    try:
+        model = ActorCritic(
+            spec["obs_dim"] * spec["frame_stack"], spec["n_actions"], tuple(spec["hidden"]), spec["activation"]
+        )
+        model.load_state_dict(state["model"])
+    except (KeyError, RuntimeError, TypeError, ValueError) as err:
+        raise CheckpointError(f"checkpoint {path} does not hold a matching network: {err}") from err
+    return Policy(model, spec["obs_dim"], spec["frame_stack"], deterministic=deterministic, seed=seed)

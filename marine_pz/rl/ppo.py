@@ -1,0 +1,413 @@
+"""Proximal Policy Optimisation on the batched core (paper §5.1, Table 2; SPEC §8).
+
+One implementation for every trainer: a *row* is one ship of one environment, so the paper's single learner
+(E environments × 1 agent) and the parameter-shared fleet (E environments × A agents, one policy) are the same
+loop over ``R = E·A`` rows. Storage is preallocated ``(T, R, ...)`` as in CleanRL's ``ppo.py``; advantages are
+GAE(λ) (λ = 1 gives the paper's Monte-Carlo returns against the value baseline); the update is the clipped
+surrogate with a value loss and an entropy bonus.
+
+A sample is only stored for a row whose ship is in the world: with ``auto_reset="env"`` a finished agent of a
+multi-agent environment waits for the others, and its rows are masked out (``valid``) until the environment
+restarts; with ``auto_reset="ship"`` a finished ship is replaced at once and every row is always valid.
+Episode ends (goal, collisions, timeout) are terminal: the paper gives the timeout a reward of 0 and no
+bootstrap.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from marine_pz.core.config import EnvConfig
+from marine_pz.core.world import OUTCOME_NAMES, World
+from marine_pz.rl.frame_stack import FrameStack
+from marine_pz.rl.networks import ActorCritic
+
+__all__ = ["PPO", "PRESETS", "PPOConfig", "env_config_of"]
+
+N_ACTIONS = 5
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """Everything a PPO run depends on: the world it trains in, the algorithm, the network and the run."""
+
+    # --- the world
+    density: int = 3
+    """Paper density k: k static obstacles and k random movers, unless n_static / n_movers say otherwise."""
+    n_agents: int = 1
+    """Learning ships per environment (1: the paper's single learner)."""
+    n_movers: int | None = None
+    """Random movers per environment (None: density)."""
+    n_static: int | None = None
+    """Static obstacles per environment (None: density)."""
+    colregs: bool = True
+    """Encode the COLREGs in the grid."""
+    auto_reset: str = "env"
+    """How finished ships are replaced during training: "env" (restart an environment when all its agents are
+    done) or "ship" (respawn each finished ship at once)."""
+    mover_policy: str | None = None
+    """Checkpoint driving the movers (COLREG-aware traffic); None: random movers."""
+
+    # --- rollouts
+    n_envs: int = 256
+    """Environments stepped together."""
+    rollout_steps: int = 32
+    """Steps per environment between updates; the batch is n_envs · n_agents · rollout_steps samples."""
+    total_steps: int = 15_000_000
+    """Agent-steps to train for."""
+
+    # --- the algorithm
+    learning_rate: float = 5e-4
+    """Adam learning rate."""
+    anneal_lr: bool = True
+    """Decay the learning rate linearly to 0 over total_steps."""
+    adam_eps: float = 1e-5
+    """Adam epsilon."""
+    gamma: float = 0.99
+    """Discount factor."""
+    gae_lambda: float = 0.95
+    """GAE λ (1.0: Monte-Carlo returns, as the paper)."""
+    n_minibatches: int = 4
+    """Minibatches per epoch."""
+    update_epochs: int = 4
+    """Passes over each batch."""
+    clip_coef: float = 0.2
+    """PPO clipping ε."""
+    ent_coef: float = 0.01
+    """Entropy coefficient c2."""
+    vf_coef: float = 0.5
+    """Value-loss coefficient c1."""
+    max_grad_norm: float = 0.5
+    """Gradient-norm clip."""
+    norm_adv: bool = True
+    """Normalise advantages per minibatch."""
+
+    # --- the network
+    hidden: tuple[int, ...] = (256, 256)
+    """Hidden layer sizes of the actor and of the critic (separate networks)."""
+    activation: str = "tanh"
+    """Hidden activation: tanh or relu."""
+    frame_stack: int = 4
+    """Grids stacked as the network input (4: 832 values)."""
+
+    # --- the run
+    seed: int = 1
+    """Training seed (training worlds draw from [seed, 0]; evaluations from their own fixed seed)."""
+    torch_threads: int = 2
+    """Torch intra-op threads."""
+    out: str = "runs/single_agent"
+    """Output folder: CSV log, TensorBoard events, checkpoints."""
+    resume: str | None = None
+    """Checkpoint to resume from (exactly: model, optimiser, RNGs, world and counters)."""
+    checkpoint_every_s: float = 180.0
+    """Wall-clock seconds between checkpoints (also written at the end and on Ctrl-C)."""
+    eval_every_s: float = 180.0
+    """Wall-clock seconds between deterministic evaluations (0: never)."""
+    eval_episodes: int = 500
+    """Episodes per periodic evaluation."""
+    eval_density: int = 3
+    """Density of the periodic evaluation."""
+    progress: bool = True
+    """Show a progress bar."""
+
+    def __post_init__(self) -> None:
+        ints = ("density", "n_agents", "n_envs", "rollout_steps", "total_steps", "n_minibatches", "update_epochs",
+                "frame_stack", "torch_threads", "eval_episodes")  # fmt: skip
+        for name in ints:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "density" else 1):
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        for name in ("n_movers", "n_static"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
+                raise ValueError(f"{name} must be a non-negative integer or None, got {value!r}")
+        for name in ("learning_rate", "adam_eps", "clip_coef", "max_grad_norm"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)!r}")
+        if self.auto_reset not in ("env", "ship"):
+            raise ValueError(f"auto_reset must be 'env' or 'ship', got {self.auto_reset!r}")
+        if not self.hidden or any(not isinstance(h, int) or h < 1 for h in self.hidden):
+            raise ValueError(f"hidden must be positive layer sizes, got {self.hidden!r}")
+        if self.activation not in ("tanh", "relu"):
+            raise ValueError(f"activation must be 'tanh' or 'relu', got {self.activation!r}")
+        if self.batch_size < self.n_minibatches:
+            raise ValueError(f"the batch ({self.batch_size}) is smaller than n_minibatches ({self.n_minibatches})")
+
+    @property
+    def batch_size(self) -> int:
+        """Samples per update."""
+        return self.n_envs * self.n_agents * self.rollout_steps
+
+    @property
+    def num_updates(self) -> int:
+        return max(1, math.ceil(self.total_steps / self.batch_size))
+
+
+PRESETS: dict[str, PPOConfig] = {
+    # The paper, SPEC §8: separate actor and critic of 3 × 512, Adam 1e-4 (betas 0.9, 0.999), γ 0.99,
+    # ε 0.1, batches of 30,000 steps (100 environments × 300 steps) in 10 minibatches, c1 0.5, c2 0.01,
+    # Monte-Carlo returns (λ = 1). Left open by the paper and chosen here: tanh activations with orthogonal
+    # initialisation, 4 epochs per update, advantages A = G - V(s) normalised per minibatch, gradient norm
+    # clipped at 0.5, constant learning rate, 10⁶ episodes ≈ 6·10⁷ agent-steps at the paper's 55 steps.
+    "paper": PPOConfig(
+        n_envs=100,
+        rollout_steps=300,
+        total_steps=60_000_000,
+        learning_rate=1e-4,
+        anneal_lr=False,
+        adam_eps=1e-8,
+        gamma=0.99,
+        gae_lambda=1.0,
+        n_minibatches=10,
+        update_epochs=4,
+        clip_coef=0.1,
+        ent_coef=0.01,
+        vf_coef=0.5,
+        hidden=(512, 512, 512),
+        activation="tanh",
+        out="runs/paper",
+    ),
+    # Tuned for a 2-core CPU (see the README for the measurements behind it): two hidden layers of 256
+    # train about 6x cheaper per sample than the paper's 3 × 512, GAE(0.95) lowers the variance of the
+    # returns, and 256 environments × 32 steps give 8,192-sample batches, so the policy improves every
+    # second or so; a learning rate of 5e-4, annealed to 0 over the run.
+    "fast": PPOConfig(),
+}
+
+
+def env_config_of(cfg: PPOConfig, density: int | None = None) -> EnvConfig:
+    """The environment config a PPO config trains in (optionally at another density)."""
+    k = cfg.density if density is None else density
+    fields: dict[str, Any] = {
+        "n_agents": cfg.n_agents,
+        "n_movers": k if cfg.n_movers is None or density is not None else cfg.n_movers,
+        "n_static": k if cfg.n_static is None or density is not None else cfg.n_static,
+        "colregs": cfg.colregs,
+    }
+    if cfg.mover_policy is not None:
+        fields["mover_behavior"] = "policy"
+    return EnvConfig.from_flat(**fields)
+
+
+def sample_actions(logits: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    """Categorical samples by the Gumbel-max trick (one uniform draw per logit, from ``generator``)."""
+    u = torch.rand(logits.shape, generator=generator).clamp_(1e-12, 1.0)
+    return torch.argmax(logits - torch.log(-torch.log(u)), dim=-1)
+
+
+@dataclass
+class Counters:
+    """Progress of a run, saved in checkpoints."""
+
+    global_step: int = 0
+    updates: int = 0
+    episodes: int = 0
+    wall_time: float = 0.0
+    outcomes: list[int] = field(default_factory=lambda: [0] * len(OUTCOME_NAMES))
+
+
+class PPO:
+    """A PPO learner over the rows of one batched world.
+
+    Args:
+        cfg: the run's config.
+        mover_actions: optional callable ``(world) -> (E, P) actions`` for ``policy`` movers.
+    """
+
+    def __init__(self, cfg: PPOConfig, mover_actions=None) -> None:
+        self.cfg = cfg
+        torch.set_num_threads(cfg.torch_threads)
+        self.env_config = env_config_of(cfg)
+        self.world = World(
+            self.env_config, cfg.n_envs, rng=np.random.default_rng([cfg.seed, 0]), auto_reset=cfg.auto_reset
+        )
+        self.mover_actions = mover_actions
+        self.obs_dim = self.world.layout.n_cells
+        self.rows = cfg.n_envs * cfg.n_agents
+        torch.manual_seed(cfg.seed)
+        self.model = ActorCritic(self.obs_dim * cfg.frame_stack, N_ACTIONS, cfg.hidden, cfg.activation)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.learning_rate, eps=cfg.adam_eps)
+        self.generator = torch.Generator().manual_seed(cfg.seed)
+        self.stack = FrameStack(self.rows, self.obs_dim, cfg.frame_stack)
+        self.counters = Counters()
+        T, R, D = cfg.rollout_steps, self.rows, self.obs_dim * cfg.frame_stack
+        self.obs = torch.zeros((T, R, D))  # stacked grids
+        self.actions = torch.zeros((T, R), dtype=torch.long)
+        self.logprobs = torch.zeros((T, R))
+        self.rewards = torch.zeros((T, R))
+        self.dones = torch.zeros((T, R))  # the row's episode ended at this step
+        self.values = torch.zeros((T, R))
+        self.valid = torch.zeros((T, R), dtype=torch.bool)  # the row's ship was in the world
+        self.world.reset()
+        self.next_obs = torch.from_numpy(self.stack.push(self.world.observe().reshape(R, -1)).copy())
+        self.recent: list[tuple[int, int]] = []  # (outcome code, length) of episodes since the last log
+
+    # ------------------------------------------------------------------ rollouts
+    def collect(self) -> None:
+        """Fill the storage with ``rollout_steps`` steps of every row."""
+        cfg, world, R = self.cfg, self.world, self.rows
+        E, A = cfg.n_envs, cfg.n_agents
+        for t in range(cfg.rollout_steps):
+            self.obs[t] = self.next_obs
+            alive = torch.from_numpy(world.alive.reshape(R).copy())
+            with torch.no_grad():
+                logits = self.model.logits(self.next_obs)
+                self.values[t] = self.model.value(self.next_obs)
+            action = sample_actions(logits, self.generator)
+            self.logprobs[t] = torch.log_softmax(logits, -1).gather(1, action[:, None]).squeeze(1)
+            self.actions[t] = action
+            self.valid[t] = alive
+            mover = self.mover_actions(world) if self.mover_actions is not None else None
+            result = world.step(action.numpy().reshape(E, A), mover)
+            ended = (result.terminated | result.truncated).reshape(R)
+            self.rewards[t] = torch.from_numpy(result.reward.reshape(R))
+            self.dones[t] = torch.from_numpy((ended | ~alive.numpy()).astype(np.float32))
+            if ended.any():
+                codes, lengths = result.outcome.reshape(R)[ended], result.steps.reshape(R)[ended]
+                self.recent.extend(zip(codes.tolist(), lengths.tolist(), strict=True))
+                self.stack.reset(ended)
+            grids = world.observe().reshape(R, -1)
+            self.next_obs = torch.from_numpy(self.stack.push(grids).copy())
+            self.counters.global_step += int(alive.sum())
+        for code, _ in self.recent:
+            self.counters.outcomes[code] += 1
+        self.counters.episodes += len(self.recent)
+
+    def advantages(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """GAE(λ) advantages and returns, ``(T, R)`` each; invalid samples get 0 and cut the recursion."""
+        cfg = self.cfg
+        with torch.no_grad():
+            next_value = self.model.value(self.next_obs)
+        adv = torch.zeros_like(self.rewards)
+        last = torch.zeros(self.rows)
+        for t in reversed(range(cfg.rollout_steps)):
+            nonterminal = 1.0 - self.dones[t]
+            following = next_value if t == cfg.rollout_steps - 1 else self.values[t + 1]
+            delta = self.rewards[t] + cfg.gamma * following * nonterminal - self.values[t]
+            last = delta + cfg.gamma * cfg.gae_lambda * nonterminal * last
+            last = torch.where(self.valid[t], last, torch.zeros_like(last))
+            adv[t] = last
+        return adv, adv + self.values
+
+    # ------------------------------------------------------------------ the update
+    def update(self) -> dict[str, float]:
+        """One PPO update on the stored batch; returns the mean losses and diagnostics."""
+        cfg = self.cfg
+        if cfg.anneal_lr:
+            frac = 1.0 - self.counters.updates / cfg.num_updates
+            for group in self.optimizer.param_groups:
+                group["lr"] = frac * cfg.learning_rate
+        adv, ret = self.advantages()
+        keep = self.valid.reshape(-1)
+        b_obs = self.obs.reshape(-1, self.obs.shape[-1])[keep]
+        b_act, b_logp = self.actions.reshape(-1)[keep], self.logprobs.reshape(-1)[keep]
+        b_adv, b_ret, b_val = adv.reshape(-1)[keep], ret.reshape(-1)[keep], self.values.reshape(-1)[keep]
+        n = b_obs.shape[0]
+        mb = max(1, n // cfg.n_minibatches)
+        stats = {"policy_loss": 0.0, "value_loss": 0.0, "entropy": 0.0, "approx_kl": 0.0, "clip_frac": 0.0}
+        count = 0
+        for _ in range(cfg.update_epochs):
+            order = torch.randperm(n, generator=self.generator)
+            for start in range(0, n - mb + 1, mb):
+                idx = order[start : start + mb]
+                logits = self.model.logits(b_obs[idx])
+                logp_all = torch.log_softmax(logits, -1)
+                logp = logp_all.gather(1, b_act[idx, None]).squeeze(1)
+                entropy = -(logp_all.exp() * logp_all).sum(-1).mean()
+                log_ratio = logp - b_logp[idx]
+                ratio = log_ratio.exp()
+                a = b_adv[idx]
+                if cfg.norm_adv:
+                    a = (a - a.mean()) / (a.std() + 1e-8)
+                policy_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - cfg.clip_coef, 1 + cfg.clip_coef)).mean()
+                value_loss = 0.5 * (self.model.value(b_obs[idx]) - b_ret[idx]).pow(2).mean()
+                loss = policy_loss + cfg.vf_coef * value_loss - cfg.ent_coef * entropy
+                self.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                nn.utils.clip_grad_norm_(self.model.parameters(), cfg.max_grad_norm)
+                self.optimizer.step()
+                with torch.no_grad():
+                    stats["policy_loss"] += policy_loss.item()
+                    stats["value_loss"] += value_loss.item()
+                    stats["entropy"] += entropy.item()
+                    stats["approx_kl"] += ((ratio - 1) - log_ratio).mean().item()
+                    stats["clip_frac"] += ((ratio - 1).abs() > cfg.clip_coef).float().mean().item()
+                count += 1
+        self.counters.updates += 1
+        stats = {k: v / max(count, 1) for k, v in stats.items()}
+        var = b_ret.var()
+        stats["explained_variance"] = float(1 - (b_ret - b_val).var() / var) if var > 0 else float("nan")
+        stats["learning_rate"] = self.optimizer.param_groups[0]["lr"]
+        return stats
+
+    def iteration(self) -> dict[str, float]:
+        """Collect one batch and update on it; returns the update's stats and the episodes' outcome rates."""
+        start = time.perf_counter()
+        self.collect()
+        stats = self.update()
+        self.counters.wall_time += time.perf_counter() - start
+        stats.update(self.episode_stats())
+        return stats
+
+    def episode_stats(self) -> dict[str, float]:
+        """Outcome rates (%) and mean length of the episodes finished since the last call."""
+        recent, self.recent = self.recent, []
+        n = len(recent)
+        out: dict[str, float] = {"episodes_in_batch": float(n)}
+        codes = np.array([c for c, _ in recent], dtype=int)
+        for code, name in enumerate(OUTCOME_NAMES):
+            if name is not None:
+                out[f"{name}_rate"] = 100.0 * float((codes == code).mean()) if n else float("nan")
+        out["episode_length"] = float(np.mean([length for _, length in recent])) if n else float("nan")
+        return out
+
+    # ------------------------------------------------------------------ checkpoints
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue this run exactly, as torch-loadable (weights-only) data."""
+        world = {
+            k: (torch.from_numpy(v) if isinstance(v, np.ndarray) else v) for k, v in self.world.get_state().items()
+        }
+        return {
+            "format": "marine_pz.ppo",
+            "version": 1,
+            "config": dataclasses.asdict(self.cfg),
+            "env_config": self.env_config.to_flat(),
+            "policy": {
+                "obs_dim": self.obs_dim,
+                "frame_stack": self.cfg.frame_stack,
+                "hidden": list(self.cfg.hidden),
+                "activation": self.cfg.activation,
+                "n_actions": N_ACTIONS,
+            },
+            "model": self.model.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "torch_generator": self.generator.get_state(),
+            "torch_rng": torch.get_rng_state(),
+            "world": world,
+            "frame_stack_buffer": torch.from_numpy(self.stack.buffer.copy()),
+            "next_obs": self.next_obs.clone(),
+            "counters": dataclasses.asdict(self.counters),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Continue from a :meth:`state_dict` (the config must describe the same world and network)."""
+        self.model.load_state_dict(state["model"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.generator.set_state(state["torch_generator"])
+        torch.set_rng_state(state["torch_rng"])
+        self.world.set_state({k: (v.numpy() if isinstance(v, torch.Tensor) else v) for k, v in state["world"].items()})
+        self.world.observe()  # refresh the COLREG classes of the restored state
+        self.stack.buffer[:] = state["frame_stack_buffer"].numpy()
+        self.next_obs = state["next_obs"].clone()
+        self.counters = Counters(**state["counters"])

@@ -1,0 +1,164 @@
+"""What the training scripts share: the preset-aware CLI, logging, periodic evaluation and checkpoints.
+
+A run writes into ``cfg.out``: ``progress.csv`` (one row per update), TensorBoard events, ``latest.pt``
+(rewritten atomically every ``checkpoint_every_s`` seconds, at the end and on Ctrl-C) and, when the run
+finishes, ``final.pt``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import math
+import signal
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from marine_pz.rl.checkpoint import load_checkpoint, save_checkpoint
+from marine_pz.rl.ppo import PPO, PPOConfig
+
+EVAL_SEED = 2023
+"""Fixed evaluation seed (evaluation worlds draw from [EVAL_SEED, 1], training worlds from [seed, 0])."""
+
+CSV_FIELDS = [
+    "update", "global_step", "episodes", "wall_time_s", "steps_per_s",
+    "goal_rate", "ship_rate", "static_rate", "wall_rate", "timeout_rate", "episode_length",
+    "policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "explained_variance", "learning_rate",
+    "eval_accuracy", "eval_ship_collision", "eval_static_collision", "eval_wall_collision", "eval_timeout",
+    "eval_mean_steps",
+]  # fmt: skip
+
+
+def parse_config(presets: dict[str, PPOConfig], default: str, description: str, argv: list[str] | None = None):
+    """``--preset NAME`` picks a preset; every other flag (one per :class:`PPOConfig` field) overrides it.
+
+    With ``--resume PATH`` the run's own config is read from the checkpoint first, so that the resumed run
+    continues exactly; flags given alongside still override it (``--total-steps`` to extend a run).
+    """
+    import tyro
+
+    argv = sys.argv[1:] if argv is None else argv
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--preset", choices=sorted(presets), default=default)
+    pre.add_argument("--resume", default=None)
+    known, rest = pre.parse_known_args(argv)
+    base = presets[known.preset]
+    if known.resume:
+        base = config_from_checkpoint(known.resume)
+        rest = [*rest, "--resume", known.resume]
+    description += f"\n\nPresets: {', '.join(sorted(presets))} (--preset NAME, default {default})."
+    return tyro.cli(PPOConfig, default=base, args=rest, description=description), known.preset
+
+
+def config_from_checkpoint(path: str) -> PPOConfig:
+    """The :class:`PPOConfig` a checkpoint was trained with."""
+    saved = dict(load_checkpoint(path)["config"])
+    saved["hidden"] = tuple(saved["hidden"])
+    fields = {f.name for f in dataclasses.fields(PPOConfig)}
+    return PPOConfig(**{k: v for k, v in saved.items() if k in fields})
+
+
+class RunLog:
+    """CSV rows and TensorBoard scalars of one run (appending when it resumes)."""
+
+    def __init__(self, out: Path, resume: bool) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / "progress.csv"
+        fresh = not (resume and path.exists())
+        self._file = path.open("w" if fresh else "a", newline="")
+        self._csv = csv.DictWriter(self._file, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        if fresh:
+            self._csv.writeheader()
+        self._tb = SummaryWriter(str(out / "tb"))
+
+    def write(self, row: dict[str, Any]) -> None:
+        self._csv.writerow({k: ("" if v is None or (isinstance(v, float) and math.isnan(v)) else v)
+                            for k, v in row.items()})  # fmt: skip
+        self._file.flush()
+        step = int(row["global_step"])
+        for key, value in row.items():
+            if key not in ("update", "global_step") and isinstance(value, (int, float)) and not math.isnan(value):
+                self._tb.add_scalar(key, value, step)
+        self._tb.flush()
+
+    def close(self) -> None:
+        self._file.close()
+        self._tb.close()
+
+
+def evaluate_now(ppo: PPO, density: int, episodes: int) -> dict[str, float]:
+    """A deterministic evaluation of the current policy (the paper's protocol) at ``density``."""
+    from marine_pz.eval import PolicyController, run_episodes, summarize
+    from marine_pz.rl.policy import Policy
+    from marine_pz.rl.ppo import env_config_of
+
+    policy = Policy(ppo.model, ppo.obs_dim, ppo.cfg.frame_stack, deterministic=True)
+    records = run_episodes(env_config_of(ppo.cfg, density), PolicyController(policy), episodes, EVAL_SEED)
+    ppo.model.train()
+    return summarize(records.outcome, records.steps)
+
+
+def train(cfg: PPOConfig, mover_actions: Callable | None = None, evaluate: Callable | None = None) -> Path:
+    """Run (or resume) a PPO training run as ``cfg`` says; returns the final checkpoint's path."""
+    from tqdm import tqdm
+
+    out = Path(cfg.out)
+    ppo = PPO(cfg, mover_actions=mover_actions)
+    if cfg.resume:
+        ppo.load_state_dict(load_checkpoint(cfg.resume))
+    evaluate = evaluate or (lambda p: evaluate_now(p, cfg.eval_density, cfg.eval_episodes))
+    log = RunLog(out, resume=bool(cfg.resume))
+    latest = out / "latest.pt"
+    stop = {"now": False}
+
+    def on_sigint(signum, frame):  # finish the update in flight, then save and leave
+        stop["now"] = True
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    last_ckpt = last_eval = time.monotonic()
+    bar = tqdm(total=cfg.total_steps, initial=min(ppo.counters.global_step, cfg.total_steps), unit="step",
+               disable=not cfg.progress, dynamic_ncols=True, smoothing=0.1)  # fmt: skip
+    try:
+        while ppo.counters.global_step < cfg.total_steps and not stop["now"]:
+            before, start = ppo.counters.global_step, time.perf_counter()
+            stats = ppo.iteration()
+            row = {**stats, "update": ppo.counters.updates, "global_step": ppo.counters.global_step,
+                   "episodes": ppo.counters.episodes, "wall_time_s": round(ppo.counters.wall_time, 2),
+                   "steps_per_s": (ppo.counters.global_step - before) / (time.perf_counter() - start)}  # fmt: skip
+            if cfg.eval_every_s > 0 and time.monotonic() - last_eval >= cfg.eval_every_s:
+                t = time.perf_counter()
+                row.update({f"eval_{k}": v for k, v in evaluate(ppo).items()})
+                ppo.counters.wall_time += time.perf_counter() - t
+                last_eval = time.monotonic()
+            log.write(row)
+            bar.update(ppo.counters.global_step - before)
+            bar.set_postfix(goal=f"{stats['goal_rate']:.1f}%", sps=f"{row['steps_per_s']:.0f}",
+                            eval=f"{row.get('eval_accuracy', float('nan')):.1f}%")  # fmt: skip
+            if time.monotonic() - last_ckpt >= cfg.checkpoint_every_s:
+                save_checkpoint(ppo.state_dict(), latest)
+                last_ckpt = time.monotonic()
+        save_checkpoint(ppo.state_dict(), latest)
+        if ppo.counters.global_step >= cfg.total_steps:
+            final = save_checkpoint(ppo.state_dict(), out / "final.pt")
+            bar.write(f"done: {ppo.counters.global_step} agent-steps, checkpoint {final}")
+            return final
+        bar.write(f"interrupted: saved {latest}; continue with --resume {latest}")
+        return latest
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        bar.close()
+        log.close()
+
+
+def print_config(cfg: PPOConfig, preset: str) -> None:
+    fields = ", ".join(f"{k}={v}" for k, v in dataclasses.asdict(cfg).items())
+    print(f"preset {preset}: {fields}", flush=True)
+
+
+__all__ = ["EVAL_SEED", "RunLog", "config_from_checkpoint", "evaluate_now", "parse_config", "print_config", "train"]
