@@ -1,0 +1,214 @@
+"""PPO, frame stacking, checkpoints and policies (SPEC §5, §8)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import supersuit as ss
+import torch
+
+import marine_pz
+from marine_pz.rl import PPO, PRESETS, CheckpointError, FrameStack, PPOConfig, load_policy, save_checkpoint
+
+TINY = dataclasses.replace(
+    PRESETS["fast"], n_envs=8, rollout_steps=16, total_steps=10_000, hidden=(32, 32), torch_threads=1,
+    eval_every_s=0.0, progress=False,
+)  # fmt: skip
+
+
+def test_frame_stack_matches_supersuit_frame_stack_v1():
+    env = ss.frame_stack_v1(marine_pz.parallel_env(n_agents=2), 4)
+    raw = marine_pz.parallel_env(n_agents=2)
+    stacked, _ = env.reset(seed=3)
+    obs, _ = raw.reset(seed=3)
+    stack = FrameStack(2, 208, 4)
+    rng = np.random.default_rng(0)
+    for step in range(12):
+        ours = stack.push(np.stack([obs[a] for a in raw.possible_agents]))
+        for i, a in enumerate(raw.possible_agents):
+            np.testing.assert_array_equal(ours[i], stacked[a])
+        if step == 0:
+            assert not ours[:, :624].any()  # zero padding after reset, the newest grid last
+        if len(raw.agents) < 2:
+            break
+        actions = {a: int(rng.integers(5)) for a in raw.agents}
+        obs, *_ = raw.step(actions)
+        stacked, *_ = env.step(actions)
+
+
+def test_frame_stack_reset_clears_only_the_given_rows():
+    stack = FrameStack(3, 2, 2)
+    stack.push(np.ones((3, 2)))
+    stack.push(2 * np.ones((3, 2)))
+    stack.reset(np.array([False, True, False]))
+    out = stack.push(3 * np.ones((3, 2)))
+    np.testing.assert_array_equal(out, [[2, 2, 3, 3], [0, 0, 3, 3], [2, 2, 3, 3]])
+
+
+def test_ppo_update_learns_a_contextual_bandit():
+    # Reward 1 for action 1 in any state, every step an episode: the update must raise P(action 1).
+    ppo = PPO(dataclasses.replace(TINY, learning_rate=3e-3, ent_coef=0.0))
+    gen = torch.Generator().manual_seed(0)
+    T, R = ppo.obs.shape[:2]
+
+    def p_action_1() -> float:
+        with torch.no_grad():
+            return torch.softmax(ppo.model.logits(ppo.obs.reshape(T * R, -1)), -1)[:, 1].mean().item()
+
+    ppo.obs.copy_(torch.rand(ppo.obs.shape, generator=gen))
+    before = p_action_1()
+    for _ in range(15):
+        with torch.no_grad():
+            logits = ppo.model.logits(ppo.obs)
+            ppo.values.copy_(ppo.model.value(ppo.obs))
+        actions = torch.distributions.Categorical(logits=logits).sample()
+        ppo.actions.copy_(actions)
+        ppo.logprobs.copy_(torch.log_softmax(logits, -1).gather(-1, actions[..., None]).squeeze(-1))
+        ppo.rewards.copy_((actions == 1).float())
+        ppo.dones.fill_(1.0)
+        ppo.valid.fill_(True)
+        ppo.update()
+    assert before < 0.3 and p_action_1() > 0.9
+
+
+def test_advantages_are_masked_and_cut_at_episode_ends():
+    ppo = PPO(dataclasses.replace(TINY, gae_lambda=1.0, gamma=0.5))
+    ppo.rewards.zero_()
+    ppo.values.zero_()
+    ppo.dones.zero_()
+    ppo.valid.fill_(True)
+    ppo.rewards[3, 0], ppo.dones[3, 0] = 4.0, 1.0  # row 0: an episode ends at t = 3 with +4
+    ppo.valid[5:, 1] = False  # row 1: its ship is gone from t = 5 on
+    ppo.dones[4, 1] = 1.0
+    ppo.rewards[4, 1] = -1.0
+    with torch.no_grad():
+        ppo.next_obs.zero_()
+    adv, ret = ppo.advantages()
+    # Monte-Carlo returns with γ = 0.5 and zero values: 4 · 0.5^(3 - t) before the end, nothing after.
+    np.testing.assert_allclose(adv[:4, 0].numpy(), [0.5, 1.0, 2.0, 4.0])
+    assert not adv[4:, 0].any()  # the next episode does not see the reward of the last
+    np.testing.assert_allclose(adv[:5, 1].numpy(), [-1 / 16, -1 / 8, -1 / 4, -1 / 2, -1])
+    assert not adv[5:, 1].any()
+    torch.testing.assert_close(ret, adv + ppo.values)
+
+
+def test_collect_counts_only_live_ships_and_fills_every_row():
+    cfg = dataclasses.replace(TINY, n_agents=3, n_movers=0, n_static=3, auto_reset="env")
+    ppo = PPO(cfg)
+    ppo.collect()
+    valid = ppo.valid.numpy()
+    assert ppo.counters.global_step == int(valid.sum())
+    # A ship's rows are valid until its episode ends, then invalid until its environment restarts.
+    dones = ppo.dones.numpy()
+    for r in range(valid.shape[1]):
+        for t in range(valid.shape[0] - 1):
+            if valid[t, r] and not dones[t, r]:
+                assert valid[t + 1, r]  # a live ship that did not finish is still sampled
+            if not valid[t, r]:
+                assert dones[t, r] == 1  # an invalid sample cuts the return recursion
+    ship = dataclasses.replace(cfg, auto_reset="ship")
+    ppo = PPO(ship)
+    ppo.collect()
+    assert ppo.valid.all() and ppo.counters.global_step == ppo.valid.numel()
+
+
+def _run(iterations, cfg, checkpoint_at=None, tmp_path=None):
+    ppo = PPO(cfg)
+    for i in range(iterations):
+        if checkpoint_at is not None and i == checkpoint_at:
+            path = save_checkpoint(ppo.state_dict(), tmp_path / "mid.pt")
+            ppo = PPO(cfg)
+            ppo.load_state_dict(torch.load(path, weights_only=True))
+        ppo.iteration()
+    return ppo
+
+
+def test_resume_reproduces_the_next_update_exactly(tmp_path):
+    straight = _run(3, TINY)
+    resumed = _run(3, TINY, checkpoint_at=2, tmp_path=tmp_path)
+    for (name, a), (_, b) in zip(straight.model.state_dict().items(), resumed.model.state_dict().items()):
+        torch.testing.assert_close(a, b, rtol=0, atol=0, msg=name)
+    np.testing.assert_array_equal(straight.world.x, resumed.world.x)
+    assert straight.counters.global_step == resumed.counters.global_step
+
+
+def test_checkpoint_round_trip_and_policy(tmp_path):
+    ppo = PPO(TINY)
+    ppo.iteration()
+    path = save_checkpoint(ppo.state_dict(), tmp_path / "ckpt.pt")
+    policy = load_policy(path)
+    env = marine_pz.parallel_env(n_agents=3)
+    obs, _ = env.reset(seed=0)
+    actions = policy.act(obs)
+    assert set(actions) == set(env.agents) and all(0 <= a < 5 for a in actions.values())
+    with torch.no_grad():
+        expected = (
+            ppo.model.logits(
+                torch.zeros(1, 832).index_put_(
+                    (torch.tensor([0]), torch.arange(624, 832)), torch.from_numpy(obs["ship_0"])
+                )
+            )
+            .argmax()
+            .item()
+        )
+    assert actions["ship_0"] == expected  # the first call sees the zero-padded stack
+    policy.reset()
+    assert policy.act(obs) == actions
+    with pytest.raises(ValueError, match="shape"):
+        policy.act({"ship_0": np.zeros(10)})
+
+
+def test_load_policy_errors_name_the_file_and_problem(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nope.pt"):
+        load_policy(tmp_path / "nope.pt")
+    ppo = PPO(TINY)
+    good = save_checkpoint(ppo.state_dict(), tmp_path / "good.pt")
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(good.read_bytes()[:2000])
+    with pytest.raises(CheckpointError, match="truncated.pt.*not readable"):
+        load_policy(truncated)
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"\x00not a checkpoint" * 10)
+    with pytest.raises(CheckpointError, match="garbage.pt"):
+        load_policy(garbage)
+    foreign = tmp_path / "foreign.pt"
+    torch.save({"state_dict": {"w": torch.zeros(2)}}, foreign)
+    with pytest.raises(CheckpointError, match="foreign.pt.*not a marine_pz PPO checkpoint"):
+        load_policy(foreign)
+    mismatched = tmp_path / "mismatched.pt"
+    state = ppo.state_dict()
+    state["policy"]["hidden"] = [64, 64]
+    torch.save(state, mismatched)
+    with pytest.raises(CheckpointError, match="mismatched.pt.*matching network"):
+        load_policy(mismatched)
+
+
+def test_atomic_save_leaves_no_partial_file(tmp_path, monkeypatch):
+    target = tmp_path / "latest.pt"
+    save_checkpoint({"format": "x"}, target)
+    original = target.read_bytes()
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(torch, "save", boom)
+    with pytest.raises(RuntimeError, match="disk full"):
+        save_checkpoint({"format": "y"}, target)
+    assert target.read_bytes() == original
+    assert [p.name for p in tmp_path.iterdir()] == ["latest.pt"]
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("n_envs", 0), ("gamma", 1.5), ("auto_reset", "sometimes"), ("hidden", ()), ("activation", "gelu"),
+     ("learning_rate", 0.0), ("n_movers", -1)],
+)  # fmt: skip
+def test_invalid_ppo_config(field, value):
+    with pytest.raises(ValueError, match=field):
+        PPOConfig(**{field: value})
+
+
+def test_paper_preset_is_spec_section_8():
+    p = PRESETS["paper"]
+    assert (p.hidden, p.learning_rate, p.gamma, p.clip_coef, p.batch_size) == ((512, 512, 512), 1e-4, 0.99, 0.1, 30_000)
+    assert (p.n_minibatches, p.vf_coef, p.ent_coef, p.gae_lambda, p.frame_stack) == (10, 0.5, 0.01, 1.0, 4)

@@ -1,0 +1,109 @@
+"""The training and evaluation scripts as users run them, with tiny budgets."""
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from marine_pz.eval import summarize
+from marine_pz.eval.protocol import GOAL, SHIP, STATIC, TIMEOUT, WALL
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = ["--n-envs", "8", "--rollout-steps", "16", "--hidden", "16", "16", "--torch-threads", "1", "--no-progress",
+        "--eval-every-s", "0"]  # fmt: skip
+EVAL_KEYS = {"density", "episodes", "excluded", "accuracy", "accuracy_all", "mean_steps", "ship_collision",
+             "static_collision", "wall_collision", "timeout"}  # fmt: skip
+
+
+def run(*args: str, timeout: int = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("run")
+    proc = run("training/single_agent.py", "--total-steps", "256", "--out", str(out), *TINY)
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def test_single_agent_writes_log_and_checkpoints(trained):
+    assert (trained / "final.pt").is_file() and (trained / "latest.pt").is_file()
+    rows = list(csv.DictReader((trained / "progress.csv").open()))
+    assert len(rows) == 2  # 256 steps / (8 envs × 16 steps)
+    assert int(rows[-1]["global_step"]) == 256
+    for key in ("goal_rate", "ship_rate", "static_rate", "wall_rate", "timeout_rate", "episode_length",
+                "policy_loss", "value_loss", "entropy", "wall_time_s"):  # fmt: skip
+        assert key in rows[0]
+    assert float(rows[0]["entropy"]) > 0
+    assert list((trained / "tb").iterdir())  # TensorBoard events
+
+
+def test_resume_continues_the_run(trained, tmp_path):
+    proc = run("training/single_agent.py", "--resume", str(trained / "latest.pt"), "--total-steps", "512",
+               "--out", str(trained), "--no-progress")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    rows = list(csv.DictReader((trained / "progress.csv").open()))
+    assert [int(r["global_step"]) for r in rows] == [128, 256, 384, 512]
+    assert "n_envs=8" in proc.stdout  # the run's own config came back from the checkpoint
+
+
+def test_single_agent_help_lists_the_fields():
+    proc = run("training/single_agent.py", "--help")
+    assert proc.returncode == 0
+    for flag in ("--seed", "--density", "--total-steps", "--out", "--resume", "--learning-rate", "--preset"):
+        assert flag in proc.stdout
+    assert "Adam learning rate" in proc.stdout
+
+
+def test_single_agent_rejects_bad_flags():
+    proc = run("training/single_agent.py", "--gamma", "2.0", "--total-steps", "10")
+    assert proc.returncode != 0 and "gamma" in proc.stderr
+
+
+def test_evaluate_json(trained):
+    proc = run("training/evaluate.py", "--checkpoint", str(trained / "final.pt"), "--density", "1", "3",
+               "--episodes", "20", "--json")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert [r["density"] for r in result] == [1, 3]
+    for r in result:
+        assert EVAL_KEYS <= set(r) and r["episodes"] == 20
+        total = r["accuracy"] + r["ship_collision"] + r["static_collision"] + r["wall_collision"] + r["timeout"]
+        assert total == pytest.approx(100.0)
+    assert "accuracy %" in proc.stdout  # the human table too
+
+
+@pytest.mark.parametrize("policy", ["random", "goal_seeker"])
+def test_evaluate_baselines(policy):
+    proc = run("training/evaluate.py", "--policy", policy, "--episodes", "30", "--json")
+    assert proc.returncode == 0, proc.stderr
+    (r,) = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert EVAL_KEYS <= set(r)
+    if policy == "goal_seeker":
+        assert r["accuracy"] > 50  # steering at the goal already wins most episodes
+
+
+def test_evaluate_bad_checkpoint(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_text("hello")
+    proc = run("training/evaluate.py", "--checkpoint", str(bad))
+    assert proc.returncode != 0 and "bad.pt" in proc.stderr
+
+
+def test_outcome_counting_on_hand_built_episodes():
+    outcome = np.array([GOAL, GOAL, SHIP, STATIC, WALL, TIMEOUT, GOAL])
+    steps = np.array([40, 55, 30, 25, 60, 300, 10])  # the last one is shorter than 20 steps
+    r = summarize(outcome, steps)
+    assert (r["episodes"], r["excluded"]) == (7, 1)
+    assert r["accuracy"] == pytest.approx(100 * 2 / 6) and r["accuracy_all"] == pytest.approx(100 * 3 / 7)
+    for key in ("ship_collision", "static_collision", "wall_collision", "timeout"):
+        assert r[key] == pytest.approx(100 / 6)
+    assert r["mean_steps"] == pytest.approx((40 + 55 + 30 + 25 + 60 + 300) / 6)
+    assert r["mean_steps_all"] == pytest.approx(steps.mean())
+    with pytest.raises(ValueError, match="1-D"):
+        summarize(outcome, steps[:3])

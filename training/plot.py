@@ -1,0 +1,420 @@
+"""Figures of the paper: the training curves (Fig. 7) and example trajectories with a collision grid (Fig. 8).
+
+    python training/plot.py curve --csv runs/fast_long/progress.csv
+    python training/plot.py curve --csv runs/a/progress.csv --csv runs/b/progress.csv --x wall_time
+    python training/plot.py curve --csv runs/fast_long/progress.csv --x episodes --logx
+    python training/plot.py trajectories --checkpoint runs/fast_long/final.pt --episodes 2 --density 3
+    python training/plot.py trajectories --policy goal_seeker --episodes 3
+
+``curve`` draws three panels from the ``progress.csv`` of training runs (one row per PPO update): the
+failure rates by type (ship, static, wall collision and timeout, %), the success rate with the periodic
+deterministic evaluation's accuracy (and, with ``--x episodes``, the paper's Table 3 accuracies), and the
+mean episode length. Each training value is a rolling mean over the last ``--window`` episodes (default
+500, as the paper), weighted by the episodes each update finished: the update's rates are averaged over
+the updates whose episodes fall in the window, each counting as many times as it finished episodes (so
+the window is exact to within one update). The evaluation points are drawn as they are, unsmoothed.
+
+``trajectories`` plays ``--episodes`` episodes (one environment each, from the evaluation stream of
+``--seed``) with a checkpoint's greedy policy, or a baseline, and draws one row per episode: the world
+with every moving ship's whole trajectory (agents in their colours with a large dot at the start and a
+cross at the end, movers in red), the goals, the static obstacles with their hitboxes and the walls, the
+ships drawn where they are at one moment (``--at``, a fraction of the episode, default a third of the
+way), and beside it the first agent's collision grid at that same moment. The grid is rebuilt from the
+recorded state: the world's ships are set to the recorded step and ``World.observe()`` is called.
+
+Both write a PNG (its folder is created) and print its path.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from marine_pz.core.world import OUTCOME_NAMES
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from marine_pz.core.config import EnvConfig
+    from marine_pz.core.world import World
+    from marine_pz.eval import EpisodeRecords
+
+FAILURES = [("ship_rate", "ship collision"), ("static_rate", "static collision"),
+            ("wall_rate", "wall collision"), ("timeout_rate", "timeout")]  # fmt: skip
+"""The failure columns of ``progress.csv`` and their labels (left panel)."""
+FAILURE_COLORS = {"ship_rate": "tab:red", "static_rate": "black", "wall_rate": "tab:brown", "timeout_rate": "tab:gray"}
+CURVE_COLUMNS = [c for c, _ in FAILURES] + ["goal_rate", "eval_accuracy", "episode_length"]
+"""The columns ``curve`` plots; a CSV must have at least one of them."""
+X_AXES = {
+    "steps": ("global_step", 1.0, "agent-steps"),
+    "episodes": ("episodes", 1.0, "episodes"),
+    "wall_time": ("wall_time_s", 1.0 / 60.0, "wall-clock time (min)"),
+}
+"""``--x`` choice -> (CSV column, scale, axis label)."""
+PAPER_TABLE3 = {"episodes": [1e3, 1e4, 1e5, 1e6], "accuracy": [5.4, 38.3, 90.1, 94.69]}
+"""The paper's evaluation accuracies (%) after 10^3 ... 10^6 training episodes (Table 3)."""
+RUN_STYLES = ["-", "--", ":", "-."]
+"""Line styles of the runs in the left panel (colours there are the failure types)."""
+
+
+# ---------------------------------------------------------------------------------------------- curve
+def read_progress(path: Path) -> dict[str, np.ndarray]:
+    """The columns of a ``progress.csv`` as float arrays (empty or unparsable cells are NaN).
+
+    Raises:
+        SystemExit: the file is missing, empty, or has none of the columns ``curve`` plots.
+    """
+    if not path.is_file():
+        raise SystemExit(f"progress CSV not found: {path}")
+    with path.open(newline="") as f:
+        reader = csv.DictReader(f)
+        fields = reader.fieldnames or []
+        rows = list(reader)
+    if not any(c in fields for c in CURVE_COLUMNS):
+        raise SystemExit(f"{path} has none of the expected columns ({', '.join(CURVE_COLUMNS)}); found {fields}")
+    if not rows:
+        raise SystemExit(f"{path} has a header but no rows")
+    return {name: np.array([_to_float(row.get(name)) for row in rows]) for name in fields}
+
+
+def _to_float(cell: str | None) -> float:
+    try:
+        return float(cell) if cell not in (None, "") else float("nan")
+    except ValueError:
+        return float("nan")
+
+
+def batch_episodes(data: dict[str, np.ndarray]) -> np.ndarray:
+    """Episodes finished in each update, from the cumulative ``episodes`` column (1 per row if it is absent)."""
+    n_rows = len(next(iter(data.values())))
+    if "episodes" not in data or np.isnan(data["episodes"]).all():
+        return np.ones(n_rows)
+    cumulative = np.maximum.accumulate(np.nan_to_num(data["episodes"], nan=0.0))
+    return np.diff(cumulative, prepend=0.0)
+
+
+def rolling_mean(values: np.ndarray, weights: np.ndarray, window: float) -> np.ndarray:
+    """Trailing mean of per-update ``values`` weighted by ``weights`` over the last ``window`` units of weight.
+
+    Row ``i`` averages the rows ``j <= i`` whose weight all lies within the last ``window`` of the
+    cumulative weight at ``i`` (at least row ``i`` itself), each weighted by ``weights[j]``; NaN values
+    count with weight 0, and a row with no weight in its window is NaN.
+
+    Args:
+        values: ``(R,)`` per-update values (a rate or a mean length).
+        weights: ``(R,)`` episodes behind each value.
+        window: the window, in units of weight (episodes); 0 gives the values as they are.
+    """
+    w = np.where(np.isnan(values), 0.0, weights)
+    before = np.concatenate([[0.0], np.cumsum(w)])  # before[j]: weight of the rows before j
+    sums = np.concatenate([[0.0], np.cumsum(np.where(w > 0, values, 0.0) * w)])
+    end = np.arange(1, len(values) + 1)
+    start = np.minimum(np.searchsorted(before, before[end] - window, side="left"), end - 1)
+    total = before[end] - before[start]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(total > 0, (sums[end] - sums[start]) / total, np.nan)
+
+
+def run_labels(paths: list[Path]) -> list[str]:
+    """A label per CSV: its folder's name, or its whole path where two folders share a name."""
+    names = [p.resolve().parent.name or str(p) for p in paths]
+    return [str(p) if names.count(n) > 1 else n for p, n in zip(paths, names, strict=True)]
+
+
+def plot_curves(runs: list[tuple[str, dict[str, np.ndarray]]], x_axis: str, window: float, logx: bool,
+                xmax: float | None) -> Figure:  # fmt: skip
+    """The Fig. 7 figure: failure rates, success rate with evaluations, and episode length, per run."""
+    fig = Figure(figsize=(15.0, 4.6), dpi=110, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax_fail, ax_goal, ax_len = fig.subplots(1, 3)
+    column, scale, xlabel = X_AXES[x_axis]
+    several = len(runs) > 1
+    for k, (label, data) in enumerate(runs):
+        if column not in data:
+            raise SystemExit(f"run {label!r} has no {column!r} column for --x {x_axis}")
+        x = data[column] * scale
+        weights = batch_episodes(data)
+        color, style = f"C{k}", RUN_STYLES[k % len(RUN_STYLES)]
+        prefix = f"{label}: " if several else ""
+        for name, text in FAILURES:
+            if name in data:
+                y = rolling_mean(data[name], weights, window)
+                ax_fail.plot(x, y, style, color=FAILURE_COLORS[name], linewidth=1.2, label=prefix + text)
+        if "goal_rate" in data:
+            y = rolling_mean(data["goal_rate"], weights, window)
+            ax_goal.plot(x, y, color=color, linewidth=1.4, label=prefix + "success (training)")
+        if "eval_accuracy" in data:
+            done = ~np.isnan(data["eval_accuracy"])
+            if done.any():
+                ax_goal.plot(x[done], data["eval_accuracy"][done], "o--", color=color, markersize=4, linewidth=0.8,
+                             label=prefix + "deterministic evaluation")  # fmt: skip
+        if "episode_length" in data:
+            y = rolling_mean(data["episode_length"], weights, window)
+            ax_len.plot(x, y, color=color, linewidth=1.4, label=label)
+    if x_axis == "episodes":
+        _paper_reference(ax_goal, xmax)
+    smoothing = f"rolling mean over {window:g} episodes" if window > 0 else "per update, unsmoothed"
+    _style_axes(ax_fail, xlabel, "episodes (%)", f"Failures by type ({smoothing})", logx, xmax)
+    _style_axes(ax_goal, xlabel, "episodes reaching the goal (%)", "Success rate", logx, xmax)
+    _style_axes(ax_len, xlabel, "time steps", "Mean episode length", logx, xmax)
+    ax_fail.set_ylim(bottom=0.0)
+    ax_goal.set_ylim(0.0, 100.0)
+    ax_len.set_ylim(bottom=0.0)
+    ax_fail.legend(fontsize=7, loc="best")
+    ax_goal.legend(fontsize=7, loc="lower right")
+    if several:
+        ax_len.legend(fontsize=7, loc="best")
+    return fig
+
+
+def _paper_reference(ax: Axes, xmax: float | None) -> None:
+    """Overlay the paper's Table 3 accuracies without widening the axis past the data (or ``xmax``)."""
+    ax.autoscale_view()
+    low, high = ax.get_xlim() if xmax is None else (ax.get_xlim()[0], xmax)
+    ax.autoscale(False)
+    ax.set_xlim(low, high)
+    ep, acc = np.array(PAPER_TABLE3["episodes"]), np.array(PAPER_TABLE3["accuracy"])
+    shown = ep <= high
+    ax.plot(ep[shown], acc[shown], "*", color="black", markersize=10, label="paper, Table 3 (evaluation)")
+    for e, a in zip(ep[shown], acc[shown], strict=True):
+        ax.annotate(f"{a:g}%", (e, a), xytext=(4, -10), textcoords="offset points", fontsize=7)
+
+
+def _style_axes(ax: Axes, xlabel: str, ylabel: str, title: str, logx: bool, xmax: float | None) -> None:
+    if logx:
+        ax.set_xscale("log")
+    if xmax is not None:
+        ax.set_xlim(right=xmax)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+
+
+def cmd_curve(args: argparse.Namespace) -> Path:
+    """``curve``: read the CSVs, draw Fig. 7 and write it."""
+    paths = [Path(p) for p in args.csv]
+    runs = list(zip(run_labels(paths), [read_progress(p) for p in paths], strict=True))
+    fig = plot_curves(runs, args.x, args.window, args.logx, args.xmax)
+    return save(fig, Path(args.out))
+
+
+# ---------------------------------------------------------------------------------------------- trajectories
+def make_controller(args: argparse.Namespace) -> tuple[Any, EnvConfig, str]:
+    """The controller, the environment config it plays in, and its name, from ``--policy``/``--checkpoint``.
+
+    A checkpoint plays in the environment it was trained in (agents, COLREG encoding, mover behaviour) at
+    ``--density``; a baseline in the default environment at ``--density``.
+    """
+    from marine_pz.core.config import EnvConfig
+    from marine_pz.eval import GoalSeeker, PolicyController
+
+    if args.policy == "goal_seeker" or (args.policy is None and not args.checkpoint):
+        return GoalSeeker(), EnvConfig.from_flat(n_movers=args.density, n_static=args.density), "goal seeker"
+    if not args.checkpoint:
+        raise SystemExit("--checkpoint PATH is required with --policy checkpoint (or use --policy goal_seeker)")
+    path = Path(args.checkpoint)
+    if not path.is_file():
+        raise SystemExit(f"checkpoint not found: {path}")
+    from common import config_from_checkpoint
+
+    from marine_pz.rl.checkpoint import CheckpointError
+    from marine_pz.rl.policy import load_policy
+    from marine_pz.rl.ppo import env_config_of
+
+    try:
+        policy = load_policy(path)
+        config = env_config_of(config_from_checkpoint(str(path)), args.density)
+    except CheckpointError as err:
+        raise SystemExit(str(err)) from err
+    if config.world.mover_behavior == "policy":
+        raise SystemExit(f"{path} was trained with policy-driven movers, which this plot does not drive")
+    return PolicyController(policy), config, path.name
+
+
+def play(config: EnvConfig, controller: Any, episodes: int, seed: int) -> tuple[World, EpisodeRecords]:
+    """Play one recorded episode in each of ``episodes`` environments (the evaluation stream of ``seed``).
+
+    Returns:
+        The world (its goals and static obstacles are those of the episodes) and the records.
+    """
+    from marine_pz.core.world import World
+    from marine_pz.eval import run_episodes
+
+    world = World(config, episodes, rng=np.random.default_rng([seed, 1]))  # as run_episodes builds it
+    world.reset()
+    records = run_episodes(config, controller, record=True, world=world)
+    return world, records
+
+
+def set_recorded_state(world: World, records: EpisodeRecords, step: int) -> np.ndarray:
+    """Put the world's ships where they were at ``step`` of the records; returns the ``(E, A, C)`` grids then."""
+    state = records.trajectories[step]
+    world.x, world.y = state[..., 0].copy(), state[..., 1].copy()
+    world.heading, world.speed = state[..., 2].copy(), state[..., 3].copy()
+    world.alive = records.alive[step].copy()
+    return world.observe()
+
+
+def _break_wraps(xy: np.ndarray, size: float) -> np.ndarray:
+    """``(T, 2)`` positions with a NaN row inserted wherever a mover wrapped round the arena's edge."""
+    jumps = np.flatnonzero(np.abs(np.diff(xy, axis=0)).max(axis=1) > 0.5 * size) + 1
+    return np.insert(xy, jumps, np.nan, axis=0)
+
+
+def draw_trajectories(ax: Axes, world: World, records: EpisodeRecords, env: int, lengths: np.ndarray) -> None:
+    """Every moving ship's path in environment ``env``: agents to their end, movers until the last agent ended."""
+    from marine_pz.envs.render import MOVER_COLOR, agent_color
+
+    A, size = world.n_agents, world.config.world.arena_size
+    traj = np.stack([s[env, :, :2] for s in records.trajectories[: int(lengths.max()) + 1]])  # (T+1, N, 2)
+    for j in range(A, traj.shape[1]):
+        path = _break_wraps(traj[:, j], size)
+        ax.plot(path[:, 0], path[:, 1], color=MOVER_COLOR, linewidth=0.9, alpha=0.55, zorder=2)
+        ax.plot(*path[0], "o", color=MOVER_COLOR, markersize=3.5, alpha=0.7, zorder=2)
+    for i in range(A):
+        path = traj[: int(lengths[i]) + 1, i]
+        color = agent_color(i)
+        ax.plot(path[:, 0], path[:, 1], color=color, linewidth=1.6, zorder=4)
+        ax.plot(*path[0], "o", color=color, markersize=8, zorder=4)
+        ax.plot(*path[-1], "X", color=color, markeredgecolor="white", markersize=8, zorder=6)
+
+
+def trajectory_legend(fig: Any) -> None:
+    """One legend for all rows: what the lines, markers and shapes of the world panels are."""
+    from matplotlib.lines import Line2D
+
+    from marine_pz.envs.render import MOVER_COLOR, STATIC_COLOR, agent_color
+
+    handles = [
+        Line2D([], [], color=agent_color(0), linewidth=1.6, marker="o", markevery=[0], label="agent path, start"),
+        Line2D([], [], color=agent_color(0), marker="X", linestyle="none", markersize=8, label="agent end"),
+        Line2D([], [], color=MOVER_COLOR, linewidth=0.9, alpha=0.6, marker="o", markersize=3.5, markevery=[0],
+               label="mover path, start"),
+        Line2D([], [], marker="^", linestyle="none", color=MOVER_COLOR, label="ship at the grid's moment"),
+        Line2D([], [], marker="o", linestyle="none", color=STATIC_COLOR, markersize=4, label="static (hitbox)"),
+        Line2D([], [], marker="o", linestyle="none", color=agent_color(0), alpha=0.35, markersize=10, label="goal"),
+        Line2D([], [], color="0.3", linestyle="--", linewidth=1.0, label="grid horizon"),
+    ]  # fmt: skip
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7.5, frameon=False)
+
+
+def moment(length: int, at: float) -> int:
+    """The step at fraction ``at`` of an episode of ``length`` steps, while the agent is still live."""
+    return int(min(max(round(at * length), 0), length - 1))
+
+
+def episode_title(outcomes: np.ndarray, lengths: np.ndarray, index: int) -> str:
+    """``Episode 1: goal after 57 steps`` (one entry per agent when there are several)."""
+    parts = [f"{OUTCOME_NAMES[o]} after {n} steps" for o, n in zip(outcomes, lengths, strict=True)]
+    if len(parts) == 1:
+        return f"Episode {index + 1}: {parts[0]}"
+    return f"Episode {index + 1}: " + "; ".join(f"ship_{i} {p}" for i, p in enumerate(parts))
+
+
+def plot_trajectories(world: World, records: EpisodeRecords, at: float, name: str) -> Figure:
+    """The Fig. 8 figure: per episode, the world with every path and, beside it, the first agent's grid."""
+    from marine_pz.envs.render import draw_grid, draw_world
+
+    E, A = world.n_envs, world.n_agents
+    outcomes, lengths = records.outcome.reshape(E, A), records.steps.reshape(E, A)
+    fig = Figure(figsize=(10.5, 4.9 * E + 0.4), dpi=100)
+    FigureCanvasAgg(fig)
+    rows = np.atleast_1d(fig.subfigures(E, 1))
+    for e, sub in enumerate(rows):
+        t = moment(int(lengths[e, 0]), at)
+        grids = set_recorded_state(world, records, t)
+        ax_world, ax_grid, cax = sub.subplots(1, 3, gridspec_kw={"width_ratios": [1.0, 1.0, 0.04]})
+        sub.subplots_adjust(left=0.07, right=0.92, bottom=0.14 if e == E - 1 else 0.08, top=0.86, wspace=0.28)
+        draw_world(ax_world, world, e, focus=0, legend=False)
+        draw_trajectories(ax_world, world, records, e, lengths[e])
+        draw_grid(ax_grid, grids[e, 0], world.layout, colorbar_ax=cax)
+        ax_world.set_title(f"paths; ships at step {t}", fontsize=9)
+        ax_grid.set_title(f"{world.agent_names[0]}'s collision grid at step {t} (bow up)", fontsize=9)
+        sub.suptitle(episode_title(outcomes[e], lengths[e], e) + f"  ({name})", fontsize=11, fontweight="bold")
+    trajectory_legend(fig)
+    return fig
+
+
+def cmd_trajectories(args: argparse.Namespace) -> Path:
+    """``trajectories``: play the episodes, draw Fig. 8 and write it."""
+    if args.episodes < 1:
+        raise SystemExit(f"--episodes must be positive, got {args.episodes}")
+    if args.density < 0:
+        raise SystemExit(f"--density must be non-negative, got {args.density}")
+    if not 0.0 <= args.at <= 1.0:
+        raise SystemExit(f"--at must be a fraction in [0, 1], got {args.at}")
+    controller, config, name = make_controller(args)
+    world, records = play(config, controller, args.episodes, args.seed)
+    return save(plot_trajectories(world, records, args.at, name), Path(args.out))
+
+
+# ---------------------------------------------------------------------------------------------- CLI
+def save(fig: Figure, out: Path) -> Path:
+    """Write ``fig`` as a PNG to ``out`` (creating its folder) and print the path."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, format="png")
+    print(out)
+    return out
+
+
+def add_curve(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("curve", help="training curves of progress.csv files (paper Fig. 7)",
+                       description="Failure rates, success rate and episode length over training (paper Fig. 7).")  # fmt: skip
+    p.add_argument("--csv", action="append", required=True, help="a run's progress.csv (repeat for several runs)")
+    p.add_argument("--out", default="figures/training_curve.png", help="PNG to write")
+    p.add_argument("--window", type=float, default=500, help="rolling-mean window in episodes (0: unsmoothed)")
+    p.add_argument("--x", choices=sorted(X_AXES), default="steps", help="x axis: agent-steps, episodes or minutes")
+    p.add_argument("--logx", action="store_true", help="logarithmic x axis")
+    p.add_argument("--xmax", type=float, default=None, help="cut the x axis here (the paper's lower row: 50000)")
+    p.set_defaults(func=cmd_curve)
+
+
+def add_trajectories(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("trajectories", help="example episodes with a collision grid (paper Fig. 8)",
+                       description="Paths of example episodes and the agent's collision grid (paper Fig. 8).")  # fmt: skip
+    p.add_argument("--checkpoint", help="a checkpoint of training/single_agent.py or shared_ppo.py")
+    p.add_argument("--policy", choices=["checkpoint", "goal_seeker"], default=None,
+                   help="play the checkpoint (default when one is given) or the goal-seeking baseline")  # fmt: skip
+    p.add_argument("--episodes", type=int, default=2, help="episodes, one row each")
+    p.add_argument("--seed", type=int, default=7, help="seed of the episodes (evaluation stream)")
+    p.add_argument("--density", type=int, default=3, help="density k: k static obstacles and k movers")
+    p.add_argument("--at", type=float, default=1 / 3, help="moment of the ships and the grid, fraction of the episode")
+    p.add_argument("--out", default="figures/trajectories.png", help="PNG to write")
+    p.set_defaults(func=cmd_trajectories)
+
+
+SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [add_curve, add_trajectories]
+"""Each adds one subcommand (its parser, with ``func`` the function that runs it)."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for add in SUBCOMMANDS:
+        add(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> Path:
+    args = build_parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    main()
