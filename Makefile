@@ -4,24 +4,27 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint bench clean
+.PHONY: install train test lint bench clean
 
 $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet "torch==2.13.0"
-	$(PY) -m pip install --quiet -e ".[render,bench,dev]"
+	$(PY) -m pip install --quiet -e ".[render,train,bench,dev]"
 	touch $(STAMP)
 
 install: $(STAMP)
 
+train: install
+	$(PY) training/single_agent.py
+
 test: install
-	$(PY) -m ruff check marine_pz tests
+	$(PY) -m ruff check marine_pz tests training
 	$(PY) -m pytest -q
 
 lint: install
-	$(PY) -m ruff check marine_pz tests
-	$(PY) -m ruff format --check marine_pz tests
+	$(PY) -m ruff check marine_pz tests training
+	$(PY) -m ruff format --check marine_pz tests training
 
 bench: install
 	OMP_NUM_THREADS=1 $(PY) -m marine_pz.bench

@@ -122,20 +122,24 @@ def train(cfg: PPOConfig, mover_actions: Callable | None = None, evaluate: Calla
 
     previous = signal.signal(signal.SIGINT, on_sigint)
     last_ckpt = last_eval = time.monotonic()
+    mark = time.perf_counter()
     bar = tqdm(total=cfg.total_steps, initial=min(ppo.counters.global_step, cfg.total_steps), unit="step",
                disable=not cfg.progress, dynamic_ncols=True, smoothing=0.1)  # fmt: skip
     try:
         while ppo.counters.global_step < cfg.total_steps and not stop["now"]:
             before, start = ppo.counters.global_step, time.perf_counter()
             stats = ppo.iteration()
+            trained = time.perf_counter()
             row = {**stats, "update": ppo.counters.updates, "global_step": ppo.counters.global_step,
-                   "episodes": ppo.counters.episodes, "wall_time_s": round(ppo.counters.wall_time, 2),
-                   "steps_per_s": (ppo.counters.global_step - before) / (time.perf_counter() - start)}  # fmt: skip
+                   "episodes": ppo.counters.episodes,
+                   "steps_per_s": (ppo.counters.global_step - before) / (trained - start)}  # fmt: skip
             if cfg.eval_every_s > 0 and time.monotonic() - last_eval >= cfg.eval_every_s:
-                t = time.perf_counter()
                 row.update({f"eval_{k}": v for k, v in evaluate(ppo).items()})
-                ppo.counters.wall_time += time.perf_counter() - t
                 last_eval = time.monotonic()
+            now = time.perf_counter()  # wall-clock since the last row: training, evaluation, logging, saving
+            ppo.counters.wall_time += now - mark
+            mark = now
+            row["wall_time_s"] = round(ppo.counters.wall_time, 2)
             log.write(row)
             bar.update(ppo.counters.global_step - before)
             bar.set_postfix(goal=f"{stats['goal_rate']:.1f}%", sps=f"{row['steps_per_s']:.0f}",

@@ -15,12 +15,14 @@ the updates whose episodes fall in the window, each counting as many times as it
 the window is exact to within one update). The evaluation points are drawn as they are, unsmoothed.
 
 ``trajectories`` plays ``--episodes`` episodes (one environment each, from the evaluation stream of
-``--seed``) with a checkpoint's greedy policy, or a baseline, and draws one row per episode: the world
-with every moving ship's whole trajectory (agents in their colours with a large dot at the start and a
-cross at the end, movers in red), the goals, the static obstacles with their hitboxes and the walls, the
-ships drawn where they are at one moment (``--at``, a fraction of the episode, default a third of the
-way), and beside it the first agent's collision grid at that same moment. The grid is rebuilt from the
-recorded state: the world's ships are set to the recorded step and ``World.observe()`` is called.
+``--seed``) with a checkpoint's greedy policy (in the environment it was trained in, at ``--density``), or
+the goal-seeking baseline (``--policy goal_seeker``, also the fallback when no ``--checkpoint`` is given),
+and draws one row per episode: the world with every moving ship's whole trajectory (agents in their
+colours with a large dot at the start and a cross at the end, movers in red, until the episode ends), the
+goals, the static obstacles with their hitboxes and the walls, the ships where they are at one moment
+(``--at``, a fraction of the episode, default a third of the way; ``--cones`` adds their prediction
+cones), and beside it the first agent's collision grid at that same moment. The grid is not recorded but
+rebuilt: the world's ships are set to the recorded state of that step and ``World.observe()`` is called.
 
 Both write a PNG (its folder is created) and print its path.
 """
@@ -33,10 +35,6 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
-
-import matplotlib
-
-matplotlib.use("Agg")
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -53,8 +51,12 @@ if TYPE_CHECKING:
     from marine_pz.core.world import World
     from marine_pz.eval import EpisodeRecords
 
-FAILURES = [("ship_rate", "ship collision"), ("static_rate", "static collision"),
-            ("wall_rate", "wall collision"), ("timeout_rate", "timeout")]  # fmt: skip
+FAILURES = [
+    ("ship_rate", "ship collision"),
+    ("static_rate", "static collision"),
+    ("wall_rate", "wall collision"),
+    ("timeout_rate", "timeout"),
+]
 """The failure columns of ``progress.csv`` and their labels (left panel)."""
 FAILURE_COLORS = {"ship_rate": "tab:red", "static_rate": "black", "wall_rate": "tab:brown", "timeout_rate": "tab:gray"}
 CURVE_COLUMNS = [c for c, _ in FAILURES] + ["goal_rate", "eval_accuracy", "episode_length"]
@@ -135,70 +137,92 @@ def run_labels(paths: list[Path]) -> list[str]:
     return [str(p) if names.count(n) > 1 else n for p, n in zip(paths, names, strict=True)]
 
 
-def plot_curves(runs: list[tuple[str, dict[str, np.ndarray]]], x_axis: str, window: float, logx: bool,
-                xmax: float | None) -> Figure:  # fmt: skip
-    """The Fig. 7 figure: failure rates, success rate with evaluations, and episode length, per run."""
+def plot_curves(
+    runs: list[tuple[str, dict[str, np.ndarray]]], x_axis: str, window: float, logx: bool, xmax: float | None
+) -> Figure:
+    """The Fig. 7 figure: failure rates, success rate with evaluations, and episode length, per run.
+
+    Args:
+        runs: (label, columns of its ``progress.csv``) per run.
+        x_axis: a key of :data:`X_AXES`.
+        window: rolling-mean window in episodes (0: unsmoothed).
+        logx: logarithmic x axes.
+        xmax: right end of the x axes (None: the data's).
+    """
     fig = Figure(figsize=(15.0, 4.6), dpi=110, layout="constrained")
     FigureCanvasAgg(fig)
-    ax_fail, ax_goal, ax_len = fig.subplots(1, 3)
-    column, scale, xlabel = X_AXES[x_axis]
-    several = len(runs) > 1
+    axes = fig.subplots(1, 3)
+    if logx:
+        for ax in axes:
+            ax.set_xscale("log")
     for k, (label, data) in enumerate(runs):
-        if column not in data:
-            raise SystemExit(f"run {label!r} has no {column!r} column for --x {x_axis}")
-        x = data[column] * scale
-        weights = batch_episodes(data)
-        color, style = f"C{k}", RUN_STYLES[k % len(RUN_STYLES)]
-        prefix = f"{label}: " if several else ""
-        for name, text in FAILURES:
-            if name in data:
-                y = rolling_mean(data[name], weights, window)
-                ax_fail.plot(x, y, style, color=FAILURE_COLORS[name], linewidth=1.2, label=prefix + text)
-        if "goal_rate" in data:
-            y = rolling_mean(data["goal_rate"], weights, window)
-            ax_goal.plot(x, y, color=color, linewidth=1.4, label=prefix + "success (training)")
-        if "eval_accuracy" in data:
-            done = ~np.isnan(data["eval_accuracy"])
-            if done.any():
-                ax_goal.plot(x[done], data["eval_accuracy"][done], "o--", color=color, markersize=4, linewidth=0.8,
-                             label=prefix + "deterministic evaluation")  # fmt: skip
-        if "episode_length" in data:
-            y = rolling_mean(data["episode_length"], weights, window)
-            ax_len.plot(x, y, color=color, linewidth=1.4, label=label)
+        plot_run(axes, k, label if len(runs) > 1 else "", data, x_axis, window)
+    if xmax is not None:
+        for ax in axes:
+            ax.set_xlim(right=xmax)
     if x_axis == "episodes":
-        _paper_reference(ax_goal, xmax)
+        paper_reference(axes[1])
     smoothing = f"rolling mean over {window:g} episodes" if window > 0 else "per update, unsmoothed"
-    _style_axes(ax_fail, xlabel, "episodes (%)", f"Failures by type ({smoothing})", logx, xmax)
-    _style_axes(ax_goal, xlabel, "episodes reaching the goal (%)", "Success rate", logx, xmax)
-    _style_axes(ax_len, xlabel, "time steps", "Mean episode length", logx, xmax)
-    ax_fail.set_ylim(bottom=0.0)
-    ax_goal.set_ylim(0.0, 100.0)
-    ax_len.set_ylim(bottom=0.0)
-    ax_fail.legend(fontsize=7, loc="best")
-    ax_goal.legend(fontsize=7, loc="lower right")
-    if several:
-        ax_len.legend(fontsize=7, loc="best")
+    xlabel = X_AXES[x_axis][2]
+    _style_axes(axes[0], xlabel, "episodes (%)", f"Failures by type ({smoothing})")
+    _style_axes(axes[1], xlabel, "episodes reaching the goal (%)", "Success rate")
+    _style_axes(axes[2], xlabel, "time steps", "Mean episode length")
+    axes[0].set_ylim(bottom=0.0)
+    axes[1].set_ylim(0.0, 100.0)
+    axes[2].set_ylim(bottom=0.0)
+    axes[0].legend(fontsize=7, loc="best")
+    axes[1].legend(fontsize=7, loc="upper left")
+    if len(runs) > 1:
+        axes[2].legend(fontsize=7, loc="best")
     return fig
 
 
-def _paper_reference(ax: Axes, xmax: float | None) -> None:
-    """Overlay the paper's Table 3 accuracies without widening the axis past the data (or ``xmax``)."""
+def plot_run(axes: Any, k: int, label: str, data: dict[str, np.ndarray], x_axis: str, window: float) -> None:
+    """Draw run number ``k`` onto the three panels (``label`` prefixes its legend entries; empty: none)."""
+    column, scale, _ = X_AXES[x_axis]
+    if column not in data:
+        raise SystemExit(f"run {label or 'the CSV'!r} has no {column!r} column for --x {x_axis}")
+    ax_fail, ax_goal, ax_len = axes
+    x, weights = data[column] * scale, batch_episodes(data)
+    color, style = f"C{k}", RUN_STYLES[k % len(RUN_STYLES)]
+    prefix = f"{label}: " if label else ""
+    for name, text in FAILURES:
+        if name in data:
+            y = rolling_mean(data[name], weights, window)
+            ax_fail.plot(x, y, style, color=FAILURE_COLORS[name], linewidth=1.2, label=prefix + text)
+    if "goal_rate" in data:
+        y = rolling_mean(data["goal_rate"], weights, window)
+        ax_goal.plot(x, y, color=color, linewidth=1.4, label=prefix + "success (training)")
+    done = ~np.isnan(data["eval_accuracy"]) if "eval_accuracy" in data else np.zeros(len(x), bool)
+    if done.any():
+        y = data["eval_accuracy"][done]
+        ax_goal.plot(
+            x[done],
+            y,
+            "o--",
+            color=color,
+            markersize=6,
+            markeredgecolor="white",
+            linewidth=0.9,
+            zorder=5,
+            label=prefix + "evaluation (greedy)",
+        )
+    if "episode_length" in data:
+        ax_len.plot(x, rolling_mean(data["episode_length"], weights, window), color=color, linewidth=1.4, label=label)
+
+
+def paper_reference(ax: Axes) -> None:
+    """Overlay the paper's Table 3 accuracies, without widening the x axis past the data (or ``--xmax``)."""
     ax.autoscale_view()
-    low, high = ax.get_xlim() if xmax is None else (ax.get_xlim()[0], xmax)
-    ax.autoscale(False)
-    ax.set_xlim(low, high)
+    ax.set_xlim(ax.get_xlim())  # freeze the x axis: points past it are left out
     ep, acc = np.array(PAPER_TABLE3["episodes"]), np.array(PAPER_TABLE3["accuracy"])
-    shown = ep <= high
+    shown = ep <= ax.get_xlim()[1]
     ax.plot(ep[shown], acc[shown], "*", color="black", markersize=10, label="paper, Table 3 (evaluation)")
     for e, a in zip(ep[shown], acc[shown], strict=True):
-        ax.annotate(f"{a:g}%", (e, a), xytext=(4, -10), textcoords="offset points", fontsize=7)
+        ax.annotate(f"{a:g}%", (e, a), xytext=(5, -3), textcoords="offset points", fontsize=7)
 
 
-def _style_axes(ax: Axes, xlabel: str, ylabel: str, title: str, logx: bool, xmax: float | None) -> None:
-    if logx:
-        ax.set_xscale("log")
-    if xmax is not None:
-        ax.set_xlim(right=xmax)
+def _style_axes(ax: Axes, xlabel: str, ylabel: str, title: str) -> None:
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
@@ -223,7 +247,10 @@ def make_controller(args: argparse.Namespace) -> tuple[Any, EnvConfig, str]:
     from marine_pz.core.config import EnvConfig
     from marine_pz.eval import GoalSeeker, PolicyController
 
-    if args.policy == "goal_seeker" or (args.policy is None and not args.checkpoint):
+    if args.policy is None and not args.checkpoint:
+        print("no --checkpoint given: playing the goal-seeking baseline", file=sys.stderr)
+        args.policy = "goal_seeker"
+    if args.policy == "goal_seeker":
         return GoalSeeker(), EnvConfig.from_flat(n_movers=args.density, n_static=args.density), "goal seeker"
     if not args.checkpoint:
         raise SystemExit("--checkpoint PATH is required with --policy checkpoint (or use --policy goal_seeker)")
@@ -243,7 +270,7 @@ def make_controller(args: argparse.Namespace) -> tuple[Any, EnvConfig, str]:
         raise SystemExit(str(err)) from err
     if config.world.mover_behavior == "policy":
         raise SystemExit(f"{path} was trained with policy-driven movers, which this plot does not drive")
-    return PolicyController(policy), config, path.name
+    return PolicyController(policy), config, f"{path.parent.name}/{path.name}"
 
 
 def play(config: EnvConfig, controller: Any, episodes: int, seed: int) -> tuple[World, EpisodeRecords]:
@@ -303,13 +330,22 @@ def trajectory_legend(fig: Any) -> None:
     handles = [
         Line2D([], [], color=agent_color(0), linewidth=1.6, marker="o", markevery=[0], label="agent path, start"),
         Line2D([], [], color=agent_color(0), marker="X", linestyle="none", markersize=8, label="agent end"),
-        Line2D([], [], color=MOVER_COLOR, linewidth=0.9, alpha=0.6, marker="o", markersize=3.5, markevery=[0],
-               label="mover path, start"),
+        Line2D(
+            [],
+            [],
+            color=MOVER_COLOR,
+            linewidth=0.9,
+            alpha=0.6,
+            marker="o",
+            markersize=3.5,
+            markevery=[0],
+            label="mover path, start",
+        ),
         Line2D([], [], marker="^", linestyle="none", color=MOVER_COLOR, label="ship at the grid's moment"),
         Line2D([], [], marker="o", linestyle="none", color=STATIC_COLOR, markersize=4, label="static (hitbox)"),
         Line2D([], [], marker="o", linestyle="none", color=agent_color(0), alpha=0.35, markersize=10, label="goal"),
         Line2D([], [], color="0.3", linestyle="--", linewidth=1.0, label="grid horizon"),
-    ]  # fmt: skip
+    ]
     fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=7.5, frameon=False)
 
 
@@ -326,8 +362,16 @@ def episode_title(outcomes: np.ndarray, lengths: np.ndarray, index: int) -> str:
     return f"Episode {index + 1}: " + "; ".join(f"ship_{i} {p}" for i, p in enumerate(parts))
 
 
-def plot_trajectories(world: World, records: EpisodeRecords, at: float, name: str) -> Figure:
-    """The Fig. 8 figure: per episode, the world with every path and, beside it, the first agent's grid."""
+def plot_trajectories(world: World, records: EpisodeRecords, at: float, name: str, cones: bool = False) -> Figure:
+    """The Fig. 8 figure: per episode, the world with every path and, beside it, the first agent's grid.
+
+    Args:
+        world: the world the episodes were played in (one environment per episode).
+        records: the recorded episodes.
+        at: the moment of the ships and the grid, a fraction of the first agent's episode.
+        name: what played (in the row titles).
+        cones: draw the ships' prediction cones at that moment too.
+    """
     from marine_pz.envs.render import draw_grid, draw_world
 
     E, A = world.n_envs, world.n_agents
@@ -340,7 +384,7 @@ def plot_trajectories(world: World, records: EpisodeRecords, at: float, name: st
         grids = set_recorded_state(world, records, t)
         ax_world, ax_grid, cax = sub.subplots(1, 3, gridspec_kw={"width_ratios": [1.0, 1.0, 0.04]})
         sub.subplots_adjust(left=0.07, right=0.92, bottom=0.14 if e == E - 1 else 0.08, top=0.86, wspace=0.28)
-        draw_world(ax_world, world, e, focus=0, legend=False)
+        draw_world(ax_world, world, e, focus=0, cones=cones, legend=False)
         draw_trajectories(ax_world, world, records, e, lengths[e])
         draw_grid(ax_grid, grids[e, 0], world.layout, colorbar_ax=cax)
         ax_world.set_title(f"paths; ships at step {t}", fontsize=9)
@@ -360,7 +404,7 @@ def cmd_trajectories(args: argparse.Namespace) -> Path:
         raise SystemExit(f"--at must be a fraction in [0, 1], got {args.at}")
     controller, config, name = make_controller(args)
     world, records = play(config, controller, args.episodes, args.seed)
-    return save(plot_trajectories(world, records, args.at, name), Path(args.out))
+    return save(plot_trajectories(world, records, args.at, name, args.cones), Path(args.out))
 
 
 # ---------------------------------------------------------------------------------------------- CLI
@@ -373,8 +417,11 @@ def save(fig: Figure, out: Path) -> Path:
 
 
 def add_curve(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("curve", help="training curves of progress.csv files (paper Fig. 7)",
-                       description="Failure rates, success rate and episode length over training (paper Fig. 7).")  # fmt: skip
+    p = sub.add_parser(
+        "curve",
+        help="training curves of progress.csv files (paper Fig. 7)",
+        description="Failure rates, success rate and episode length over training (paper Fig. 7).",
+    )
     p.add_argument("--csv", action="append", required=True, help="a run's progress.csv (repeat for several runs)")
     p.add_argument("--out", default="figures/training_curve.png", help="PNG to write")
     p.add_argument("--window", type=float, default=500, help="rolling-mean window in episodes (0: unsmoothed)")
@@ -385,15 +432,23 @@ def add_curve(sub: argparse._SubParsersAction) -> None:
 
 
 def add_trajectories(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("trajectories", help="example episodes with a collision grid (paper Fig. 8)",
-                       description="Paths of example episodes and the agent's collision grid (paper Fig. 8).")  # fmt: skip
+    p = sub.add_parser(
+        "trajectories",
+        help="example episodes with a collision grid (paper Fig. 8)",
+        description="Paths of example episodes and the agent's collision grid (paper Fig. 8).",
+    )
     p.add_argument("--checkpoint", help="a checkpoint of training/single_agent.py or shared_ppo.py")
-    p.add_argument("--policy", choices=["checkpoint", "goal_seeker"], default=None,
-                   help="play the checkpoint (default when one is given) or the goal-seeking baseline")  # fmt: skip
+    p.add_argument(
+        "--policy",
+        choices=["checkpoint", "goal_seeker"],
+        default=None,
+        help="play the checkpoint (default when one is given) or the goal-seeking baseline",
+    )
     p.add_argument("--episodes", type=int, default=2, help="episodes, one row each")
     p.add_argument("--seed", type=int, default=7, help="seed of the episodes (evaluation stream)")
     p.add_argument("--density", type=int, default=3, help="density k: k static obstacles and k movers")
     p.add_argument("--at", type=float, default=1 / 3, help="moment of the ships and the grid, fraction of the episode")
+    p.add_argument("--cones", action="store_true", help="also draw the ships' prediction cones at that moment")
     p.add_argument("--out", default="figures/trajectories.png", help="PNG to write")
     p.set_defaults(func=cmd_trajectories)
 
@@ -403,8 +458,9 @@ SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [add_curve, ad
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    parser = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add in SUBCOMMANDS:
         add(sub)

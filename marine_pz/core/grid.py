@@ -275,13 +275,12 @@ def build_grids(
     # relative to the arena's middle, is a linear map of (1, cx, cy): one small matrix product per axis.
     # starboard = (cos ψ, -sin ψ), bow = (sin ψ, cos ψ).
     half = np.float32(0.5 * cfg.world.arena_size)
-    rows = np.empty((E * A, 2, 3), np.float32)
-    rows[:, 0, 0], rows[:, 1, 0] = (own_x.ravel() - half), (own_y.ravel() - half)
-    rows[:, 0, 1], rows[:, 0, 2] = cos_h.ravel(), sin_h.ravel()
-    rows[:, 1, 1], rows[:, 1, 2] = -sin_h.ravel(), cos_h.ravel()
+    c, s = cos_h.reshape(E * A), sin_h.reshape(E * A)
+    x_rows = np.stack([own_x.reshape(E * A) - half, c, s], axis=-1).astype(np.float32)
+    y_rows = np.stack([own_y.reshape(E * A) - half, -s, c], axis=-1).astype(np.float32)
     wx, wy, wall = ws.rx, ws.ry, ws.wall  # (E·A, C+1): the dump column's basis is 0, never a wall
-    np.matmul(rows[:, 0], layout.centers_basis, out=wx)
-    np.matmul(rows[:, 1], layout.centers_basis, out=wy)
+    np.matmul(x_rows, layout.centers_basis, out=wx)
+    np.matmul(y_rows, layout.centers_basis, out=wy)
     np.abs(wx, out=wx)
     np.abs(wy, out=wy)
     np.maximum(wx, wy, out=wx)

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -214,6 +213,7 @@ class Counters:
     updates: int = 0
     episodes: int = 0
     wall_time: float = 0.0
+    """Seconds of wall-clock time of the run so far (training, evaluation, logging; across resumes)."""
     outcomes: list[int] = field(default_factory=lambda: [0] * len(OUTCOME_NAMES))
 
 
@@ -353,10 +353,8 @@ class PPO:
 
     def iteration(self) -> dict[str, float]:
         """Collect one batch and update on it; returns the update's stats and the episodes' outcome rates."""
-        start = time.perf_counter()
         self.collect()
         stats = self.update()
-        self.counters.wall_time += time.perf_counter() - start
         stats.update(self.episode_stats())
         return stats
 
