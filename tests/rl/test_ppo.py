@@ -126,7 +126,7 @@ def _run(iterations, cfg, checkpoint_at=None, tmp_path=None):
 def test_resume_reproduces_the_next_update_exactly(tmp_path):
     straight = _run(3, TINY)
     resumed = _run(3, TINY, checkpoint_at=2, tmp_path=tmp_path)
-    for (name, a), (_, b) in zip(straight.model.state_dict().items(), resumed.model.state_dict().items()):
+    for (name, a), (_, b) in zip(straight.model.state_dict().items(), resumed.model.state_dict().items(), strict=True):
         torch.testing.assert_close(a, b, rtol=0, atol=0, msg=name)
     np.testing.assert_array_equal(straight.world.x, resumed.world.x)
     assert straight.counters.global_step == resumed.counters.global_step
@@ -159,27 +159,27 @@ def test_checkpoint_round_trip_and_policy(tmp_path):
 
 
 def test_load_policy_errors_name_the_file_and_problem(tmp_path):
-    with pytest.raises(FileNotFoundError, match="nope.pt"):
+    with pytest.raises(FileNotFoundError, match=r"nope\.pt"):
         load_policy(tmp_path / "nope.pt")
     ppo = PPO(TINY)
     good = save_checkpoint(ppo.state_dict(), tmp_path / "good.pt")
     truncated = tmp_path / "truncated.pt"
     truncated.write_bytes(good.read_bytes()[:2000])
-    with pytest.raises(CheckpointError, match="truncated.pt.*not readable"):
+    with pytest.raises(CheckpointError, match=r"truncated\.pt.*not readable"):
         load_policy(truncated)
     garbage = tmp_path / "garbage.pt"
     garbage.write_bytes(b"\x00not a checkpoint" * 10)
-    with pytest.raises(CheckpointError, match="garbage.pt"):
+    with pytest.raises(CheckpointError, match=r"garbage\.pt"):
         load_policy(garbage)
     foreign = tmp_path / "foreign.pt"
     torch.save({"state_dict": {"w": torch.zeros(2)}}, foreign)
-    with pytest.raises(CheckpointError, match="foreign.pt.*not a marine_pz PPO checkpoint"):
+    with pytest.raises(CheckpointError, match=r"foreign\.pt.*not a marine_pz PPO checkpoint"):
         load_policy(foreign)
     mismatched = tmp_path / "mismatched.pt"
     state = ppo.state_dict()
     state["policy"]["hidden"] = [64, 64]
     torch.save(state, mismatched)
-    with pytest.raises(CheckpointError, match="mismatched.pt.*matching network"):
+    with pytest.raises(CheckpointError, match=r"mismatched\.pt.*matching network"):
         load_policy(mismatched)
 
 
