@@ -86,6 +86,11 @@ class GridLayout:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_workspaces", {})
+        g = self.config.grid
+        object.__setattr__(self, "_side", g.cells_per_side + 1)
+        object.__setattr__(self, "_side_f32", np.float32(g.cells_per_side + 1))
+        object.__setattr__(self, "relative_goal_distance", np.float32(g.relative_goal_fraction * g.horizon))
+        object.__setattr__(self, "one", np.float32(1.0))
         basis = np.zeros((3, len(self.centers) + 1), np.float32)  # the last column, the dump bin, stays 0
         basis[0, :-1], basis[1:, :-1] = 1.0, self.centers.T
         object.__setattr__(self, "_centers_basis", basis)
@@ -166,7 +171,7 @@ class GridLayout:
         # every other point is sent to index 0, the dump. Float32 holds these integers exactly.
         np.floor(u, out=u)
         np.floor(v, out=v)
-        u *= np.float32(self.side)
+        u *= self._side_f32
         u += v
         u *= within
         np.copyto(iu, u, casting="unsafe")
@@ -240,7 +245,7 @@ def build_grids(
     ey += dy * cos_h
     # A goal beyond the horizon is drawn at the relative objective, along its bearing.
     dist = np.hypot(ex[..., :1], ey[..., :1])
-    scale = np.where(dist > g.horizon, np.float32(g.relative_goal_fraction * g.horizon) / dist, np.float32(1.0))
+    scale = np.where(dist > g.horizon, layout.relative_goal_distance / dist, layout.one)
     ex[..., :1] *= scale
     ey[..., :1] *= scale
     mx, my = ex[..., 1 + S :], ey[..., 1 + S :]  # views: the ships
@@ -276,8 +281,12 @@ def build_grids(
     # starboard = (cos ψ, -sin ψ), bow = (sin ψ, cos ψ).
     half = np.float32(0.5 * cfg.world.arena_size)
     c, s = cos_h.reshape(E * A), sin_h.reshape(E * A)
-    x_rows = np.stack([own_x.reshape(E * A) - half, c, s], axis=-1).astype(np.float32)
-    y_rows = np.stack([own_y.reshape(E * A) - half, -s, c], axis=-1).astype(np.float32)
+    x_rows, y_rows = ws.x_rows, ws.y_rows  # (E·A, 3): the maps of (1, cx, cy) to the centres' x and y
+    np.subtract(own_x.reshape(E * A), half, out=x_rows[:, 0], casting="same_kind")
+    x_rows[:, 1], x_rows[:, 2] = c, s
+    np.subtract(own_y.reshape(E * A), half, out=y_rows[:, 0], casting="same_kind")
+    np.negative(s, out=y_rows[:, 1])
+    y_rows[:, 2] = c
     wx, wy, wall = ws.rx, ws.ry, ws.wall  # (E·A, C+1): the dump column's basis is 0, never a wall
     np.matmul(x_rows, layout.centers_basis, out=wx)
     np.matmul(y_rows, layout.centers_basis, out=wy)
@@ -286,7 +295,7 @@ def build_grids(
     np.maximum(wx, wy, out=wx)
     np.greater(wx, half, out=wall)
     if observer_active is not None:
-        wall.reshape(E, A, C + 1)[...] &= observer_active[..., None]
+        np.logical_and(ws.wall_by_observer, observer_active[..., None], out=ws.wall_by_observer)
 
     wall_total = np.multiply(wall.ravel(), g.wall_weight + ws.tally, out=ws.wall_total)
     total += wall_total
@@ -335,4 +344,6 @@ class _Workspace:
         self.weights[:n0] = np.tile(single + self.tally, E * A)
         self.rx, self.ry = np.empty((E * A, C + 1), np.float32), np.empty((E * A, C + 1), np.float32)
         self.wall = np.empty((E * A, C + 1), bool)
+        self.wall_by_observer = self.wall.reshape(E, A, C + 1)
+        self.x_rows, self.y_rows = np.empty((E * A, 3), np.float32), np.empty((E * A, 3), np.float32)
         self.wall_total = np.empty(E * A * (C + 1), np.float64)
