@@ -1,9 +1,11 @@
 """Throughput of marine_pz and two peer multi-agent simulators, on one CPU thread.
 
-Run ``python -m marine_pz.bench [--json] [--seconds S] [--only NAME ...]``. Each figure gets a short warm-up,
-then is timed with :func:`time.perf_counter` for about ``S`` wall-clock seconds (default 3). One readable
-line is printed per figure (value, unit and setup), after the machine; with ``--json`` one JSON line comes
-last, holding every figure by the names below plus ``"machine"``.
+Run ``python -m marine_pz.bench [--json] [--seconds S] [--rounds R] [--only NAME ...]``. Each figure gets a
+short warm-up, then is timed with :func:`time.perf_counter` for about ``S`` wall-clock seconds (default 3),
+split into ``R`` rounds (default 3) interleaved with the other figures', and its best round is reported: ours
+and the peers' are measured under the same machine conditions. One readable line is printed per figure
+(value, unit and setup), after the machine; with ``--json`` one JSON line comes last, holding every figure by
+the names below plus ``"machine"``.
 
 Figures:
 
@@ -51,7 +53,7 @@ from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-__all__ = ["FIGURES", "Figure", "machine_info", "main", "run_figure", "time_steps"]
+__all__ = ["FIGURES", "Figure", "build_figure", "machine_info", "main", "run_figures", "time_steps"]
 
 Stepper = Callable[[], int]
 """One timed iteration; returns how many (agent-)steps it made."""
@@ -243,27 +245,39 @@ FIGURES: tuple[Figure, ...] = (
 FIGURE_NAMES = tuple(f.name for f in FIGURES)
 
 
-def run_figure(figure: Figure, seconds: float, seed: int = 0) -> float | None:
-    """Build and time one figure.
-
-    Args:
-        figure: the figure.
-        seconds: timed wall-clock seconds.
-        seed: seed of the environment and of its random actions.
-
-    Returns:
-        The rate, or None when the figure is a peer that is not installed.
-    """
+def build_figure(figure: Figure, seed: int = 0) -> Stepper | None:
+    """Build one figure's stepper, or None (with a printed note) when it is a peer that is not installed."""
     try:
-        step = figure.make(seed)
+        return figure.make(seed)
     except ImportError as err:
         if not figure.peer:
             raise
         print(f"{figure.name}: null ({err.name or err} not installed; {PEER_EXTRA} installs it)", flush=True)
         return None
-    rate = time_steps(step, seconds)
-    print(f"{figure.name}: {rate:,.0f} {figure.unit}  [{figure.setup}; {seconds:g} s timed]", flush=True)
-    return rate
+
+
+def run_figures(figures: Sequence[Figure], seconds: float, rounds: int = 3, seed: int = 0) -> dict[str, float | None]:
+    """Time every figure in ``rounds`` interleaved rounds of ``seconds / rounds`` each and keep its best round.
+
+    Interleaving puts every figure, ours and the peers', under the same machine conditions, and the best round
+    is the least disturbed by whatever else the machine did meanwhile.
+
+    Returns:
+        The best rate of each figure by name, None for a peer that is not installed.
+    """
+    steppers = {f.name: build_figure(f, seed) for f in figures}
+    best: dict[str, float | None] = {f.name: None for f in figures}
+    for _ in range(rounds):
+        for f in figures:
+            step = steppers[f.name]
+            if step is not None:
+                rate = time_steps(step, seconds / rounds)
+                best[f.name] = rate if best[f.name] is None else max(best[f.name], rate)
+    for f in figures:
+        if best[f.name] is not None:
+            print(f"{f.name}: {best[f.name]:,.0f} {f.unit}  [{f.setup}; best of {rounds} x {seconds / rounds:g} s]",
+                  flush=True)  # fmt: skip
+    return best
 
 
 def machine_info() -> dict[str, Any]:
@@ -303,9 +317,14 @@ def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         help=f"run only this figure (repeatable); one of: {', '.join(FIGURE_NAMES)}",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the environments and actions (default 0)")
+    parser.add_argument(
+        "--rounds", type=int, default=3, help="interleaved rounds per figure; the best is reported (default 3)"
+    )
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         parser.error(f"--seconds must be positive, got {args.seconds}")
+    if args.rounds < 1:
+        parser.error(f"--rounds must be at least 1, got {args.rounds}")
     return args
 
 
@@ -328,7 +347,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         flush=True,
     )
     selected = [f for f in FIGURES if args.only is None or f.name in args.only]
-    results: dict[str, Any] = {f.name: run_figure(f, args.seconds, args.seed) for f in selected}
+    results: dict[str, Any] = dict(run_figures(selected, args.seconds, args.rounds, args.seed))
     results["machine"] = machine
     if args.json:
         print(json.dumps(results), flush=True)
