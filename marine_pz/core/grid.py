@@ -21,7 +21,7 @@ Every observed item contributes weighted points; a cell's value is the mean of t
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -58,16 +58,39 @@ class GridLayout:
     """(P,) float64, prediction times n = 3, 6, ..., 30 (s)."""
     ray_weights: np.ndarray
     """(5, 3, P) float32, prediction-point weights per COLREG class code, ray and point."""
+    prediction_basis: np.ndarray = field(init=False)
+    """(2, 3, 3·P) float32: maps a ship's [ego x (resp. y), s·sin β, s·cos β] to the x (resp. y) of its
+    prediction points, ray by ray (centre, ψ + cone, ψ - cone), time by time."""
+    centers_basis: np.ndarray = field(init=False)
+    """(3, C+1) float32 rows 1, cx, cy of the cell centres (zeros for the dump bin), for the wall test."""
+    lookup_within: np.ndarray = field(init=False)
+    """The lookup shifted by one, index 0 being the dump: where :meth:`cell_index` sends far points."""
+    relative_goal_distance: np.float32 = field(init=False)
+    """Where a goal beyond the horizon is drawn (m)."""
+    _workspaces: dict = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        g, C = self.config.grid, len(self.centers)
+        centers_basis = np.zeros((3, C + 1), np.float32)
+        centers_basis[0, :-1], centers_basis[1:, :-1] = 1.0, self.centers.T
+        off = np.deg2rad(self.ray_offsets)[:, None]  # (3, 1)
+        t = self.prediction_times[None, :]  # (1, P)
+        one = np.ones((3, t.size))
+        basis_x = np.stack([one, t * np.cos(off), t * np.sin(off)]).reshape(3, -1)
+        basis_y = np.stack([one, -t * np.sin(off), t * np.cos(off)]).reshape(3, -1)
+        derived = {
+            "prediction_basis": np.stack([basis_x, basis_y]).astype(np.float32),
+            "centers_basis": centers_basis,
+            "lookup_within": np.concatenate([[C], self.lookup]),
+            "relative_goal_distance": np.float32(g.relative_goal_fraction * g.horizon),
+            "_workspaces": {},
+        }
+        for name, value in derived.items():
+            object.__setattr__(self, name, value)
 
     @property
     def n_cells(self) -> int:
         return len(self.centers)
-
-    @property
-    def prediction_basis(self) -> np.ndarray:
-        """(2, 3, 3·P) float32: maps a ship's [ego x (resp. y), s·sin β, s·cos β] to the x (resp. y) of its
-        prediction points, ray by ray (centre, ψ + cone, ψ - cone), time by time."""
-        return self._prediction_basis
 
     def workspace(self, E: int, A: int, S: int, M: int) -> _Workspace:
         """The reusable buffers of :func:`build_grids` for these sizes (the last few sizes are kept)."""
@@ -78,29 +101,6 @@ class GridLayout:
                 cache.pop(next(iter(cache)))
             cache[key] = _Workspace(self, E, A, S, M)
         return cache[key]
-
-    @property
-    def centers_basis(self) -> np.ndarray:
-        """(3, C+1) float32 rows 1, cx, cy of the cell centres (and zeros for the dump bin), for the wall test."""
-        return self._centers_basis
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_workspaces", {})
-        g = self.config.grid
-        object.__setattr__(self, "_side", g.cells_per_side + 1)
-        object.__setattr__(self, "_side_f32", np.float32(g.cells_per_side + 1))
-        object.__setattr__(self, "relative_goal_distance", np.float32(g.relative_goal_fraction * g.horizon))
-        object.__setattr__(self, "one", np.float32(1.0))
-        basis = np.zeros((3, len(self.centers) + 1), np.float32)  # the last column, the dump bin, stays 0
-        basis[0, :-1], basis[1:, :-1] = 1.0, self.centers.T
-        object.__setattr__(self, "_centers_basis", basis)
-        object.__setattr__(self, "_lookup_within", np.concatenate([[self.n_cells], self.lookup]))
-        off = np.deg2rad(self.ray_offsets)[:, None]  # (3, 1)
-        t = self.prediction_times[None, :]  # (1, P)
-        one = np.ones((3, t.size))
-        basis_x = np.stack([one, t * np.cos(off), t * np.sin(off)]).reshape(3, -1)
-        basis_y = np.stack([one, -t * np.sin(off), t * np.cos(off)]).reshape(3, -1)
-        object.__setattr__(self, "_prediction_basis", np.stack([basis_x, basis_y]).astype(np.float32))
 
     @classmethod
     def from_config(cls, config: EnvConfig) -> GridLayout:
@@ -171,16 +171,11 @@ class GridLayout:
         # every other point is sent to index 0, the dump. Float32 holds these integers exactly.
         np.floor(u, out=u)
         np.floor(v, out=v)
-        u *= self._side_f32
+        u *= np.float32(g.cells_per_side + 1)
         u += v
         u *= within
         np.copyto(iu, u, casting="unsafe")
-        self._lookup_within.take(iu, out=out, mode="clip")
-
-    @property
-    def side(self) -> int:
-        """Rows of the padded square lookup (cells_per_side + 1)."""
-        return self.config.grid.cells_per_side + 1
+        self.lookup_within.take(iu, out=out, mode="clip")
 
 
 _FAR = np.float32(1e6)  # where unseen points are moved, far beyond any horizon
@@ -245,7 +240,7 @@ def build_grids(
     ey += dy * cos_h
     # A goal beyond the horizon is drawn at the relative objective, along its bearing.
     dist = np.hypot(ex[..., :1], ey[..., :1])
-    scale = np.where(dist > g.horizon, layout.relative_goal_distance / dist, layout.one)
+    scale = np.where(dist > g.horizon, layout.relative_goal_distance / dist, np.float32(1.0))
     ex[..., :1] *= scale
     ey[..., :1] *= scale
     mx, my = ex[..., 1 + S :], ey[..., 1 + S :]  # views: the ships
