@@ -165,13 +165,12 @@ class World:
         self.outcome[idx] = RUNNING
 
     def _place_scenario(self, idx: np.ndarray) -> None:
-        sc, A = self.scenario, self.n_agents
-        state = np.concatenate([sc.agent_state, sc.mover_state])  # (N, 5)
+        sc = self.scenario
+        state = np.concatenate([sc.agent_state, sc.mover_state])  # (N, 5): agents first, as the world
         for k, arr in enumerate((self.x, self.y, self.heading, self.speed, self.rudder)):
             arr[idx] = state[:, k]
         self.goal_x[idx], self.goal_y[idx] = sc.agent_goal[:, 0], sc.agent_goal[:, 1]
         self.static_x[idx], self.static_y[idx] = sc.static_xy[:, 0], sc.static_xy[:, 1]
-        assert state.shape[0] == A + self.n_movers
 
     def _uniform_xy(self, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
         w = self.config.world

@@ -207,13 +207,17 @@ class MarineParallelEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._grids = self.world.observe()
         obs = {a: self._grids[0, i] for i, a in enumerate(self.agents)}
-        return obs, self._infos(self.agents)
+        infos = self._infos(self.agents)
+        if self.render_mode == "human":
+            self.render()
+        return obs, infos
 
     def step(self, actions: dict[str, Any]):
         if not self.agents:
             raise RuntimeError("step() called with no live agent: call reset() first")
         for agent in actions:
-            if self._check_agent(agent) is not None and agent not in self.agents:
+            self._check_agent(agent)
+            if agent not in self.agents:
                 raise ValueError(f"agent {agent!r} has already finished its episode; it takes no action")
         missing = [a for a in self.agents if a not in actions]
         if missing:
@@ -227,12 +231,12 @@ class MarineParallelEnv(ParallelEnv):
         obs = {a: self._grids[0, self._index[a]] for a in acting}  # views of this step's fresh grids
         reward, term, trunc = result.reward[0].tolist(), result.terminated[0].tolist(), result.truncated[0].tolist()
         idx = [self._index[a] for a in acting]
-        rewards = {a: reward[i] for a, i in zip(acting, idx, strict=False)}
-        terminations = {a: term[i] for a, i in zip(acting, idx, strict=False)}
-        truncations = {a: trunc[i] for a, i in zip(acting, idx, strict=False)}
+        rewards = {a: reward[i] for a, i in zip(acting, idx, strict=True)}
+        terminations = {a: term[i] for a, i in zip(acting, idx, strict=True)}
+        truncations = {a: trunc[i] for a, i in zip(acting, idx, strict=True)}
         infos = self._infos(acting)
         alive = self.world.alive[0].tolist()
-        self.agents = [a for a, i in zip(acting, idx, strict=False) if alive[i]]
+        self.agents = [a for a, i in zip(acting, idx, strict=True) if alive[i]]
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos

@@ -1,0 +1,357 @@
+"""COLREG compliance on hand-built trajectories: one compliant and one violating case per class.
+
+Every case is two ships on straight lines (or with one simple turn) at 1 s steps; the COLREG classes are the
+real ones, computed with :func:`marine_pz.core.colregs.classify_batch`, and each test asserts that the
+class at the encounter's start is the one it is named after. The numbers in the comments were worked out on
+paper (relative motion of two straight courses).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from marine_pz.core import colregs
+from marine_pz.core.config import EnvConfig
+from marine_pz.core.scenario import load_scenario
+from marine_pz.core.world import OUTCOME_NAMES, World
+from marine_pz.envs.parallel import make_world_config
+from marine_pz.eval import GoalSeeker, run_episodes
+from marine_pz.eval.colregs_compliance import (
+    ComplianceConfig,
+    Encounter,
+    judge_encounters,
+    judge_records,
+    summarize_compliance,
+)
+from marine_pz.scenarios import scenario_path
+
+CONFIG = EnvConfig()
+T = 90
+
+
+def path(x0: float, y0: float, headings, speed: float) -> np.ndarray:
+    """(T, 4) states of a ship that, at each step, first takes the heading then moves along it (as the world)."""
+    headings = np.asarray(headings, dtype=np.float64) % 360.0
+    out = np.zeros((len(headings), 4))
+    out[0] = x0, y0, headings[0], speed
+    for t in range(1, len(headings)):
+        h = math.radians(headings[t])
+        out[t] = out[t - 1, 0] + speed * math.sin(h), out[t - 1, 1] + speed * math.cos(h), headings[t], speed
+    return out
+
+
+def straight(x0: float, y0: float, heading: float, speed: float, steps: int = T) -> np.ndarray:
+    return path(x0, y0, np.full(steps, float(heading)), speed)
+
+
+def turning(x0: float, y0: float, heading: float, speed: float, start: int, rate: float, total: float) -> np.ndarray:
+    """Straight, then from step ``start`` a turn at ``rate`` deg/step until the heading changed by ``total``."""
+    change = np.clip((np.arange(T) - start + 1) * rate, min(0.0, total), max(0.0, total))
+    return path(x0, y0, heading + np.where(np.arange(T) >= start, change, 0.0), speed)
+
+
+def records(ships: list[np.ndarray], n_agents: int = 1, alive: np.ndarray | None = None):
+    """The per-step lists of one environment, with real COLREG classes.
+
+    Args:
+        ships: (T, 4) states of each moving ship, agents first.
+        n_agents: how many of them are agents.
+        alive: (T, A) live agents; all alive if None.
+    """
+    states = np.stack(ships, axis=1)  # (T, N, 4)
+    steps, N, _ = states.shape
+    A = n_agents
+    alive = np.ones((steps, A), dtype=bool) if alive is None else np.asarray(alive, dtype=bool)
+    traj, live, classes = [], [], []
+    for t in range(steps):
+        s = states[t]
+        present = np.ones(N, dtype=bool)
+        present[:A] = alive[t]
+        dx = s[None, :, 0] - s[:A, None, 0]
+        dy = s[None, :, 1] - s[:A, None, 1]
+        codes = colregs.classify_batch(
+            dx, dy, s[:A, None, 2], s[:A, None, 3], s[None, :, 2], s[None, :, 3], CONFIG.colreg, CONFIG.grid.horizon
+        )
+        visible = present[:A, None] & present[None, :] & ~np.eye(A, N, dtype=bool)
+        traj.append(s[None].copy())
+        live.append(alive[t][None].copy())
+        classes.append(np.where(visible, codes, colregs.NONE).astype(np.int8)[None])
+    return traj, live, classes
+
+
+def judge(ships, n_agents=1, alive=None, **kw) -> list[Encounter]:
+    traj, live, classes = records(ships, n_agents, alive)
+    return judge_encounters(traj, live, classes, n_agents, CONFIG, **kw)
+
+
+def only(encounters: list[Encounter], cls: str) -> Encounter:
+    """The single encounter, asserting its class at the start."""
+    assert len(encounters) == 1, encounters
+    (e,) = encounters
+    assert e.colreg_class == cls
+    assert e.start_distance <= CONFIG.grid.horizon
+    return e
+
+
+# ---------------------------------------------------------------- head-on (Rule 14)
+def test_head_on_port_to_port_is_compliant():
+    own = straight(0, 0, 0, 3)
+    other = straight(-30, 200, 180, 3)  # 30 m to port of the own track: CPA 30 m at t = 33, abeam to port
+    e = only(judge([own, other]), "head_on")
+    assert e.side_at_cpa == "port" and e.bearing_at_cpa == pytest.approx(-90, abs=6)
+    assert e.cpa_step in (33, 34) and e.cpa_distance == pytest.approx(30, abs=1)
+    assert e.compliant is True
+
+
+def test_head_on_starboard_to_starboard_violates():
+    e = only(judge([straight(0, 0, 0, 3), straight(30, 200, 180, 3)]), "head_on")
+    assert e.side_at_cpa == "starboard" and e.bearing_at_cpa == pytest.approx(90, abs=6)
+    assert e.compliant is False
+
+
+def test_head_on_turn_to_starboard_passes_port_to_port():
+    # Dead ahead on reciprocal courses; the own ship alters 30° to starboard once the encounter started.
+    own = turning(0, 0, 0, 3, start=25, rate=5, total=30)
+    other = straight(0, 230, 180, 3)  # within the horizon from t = 19
+    e = only(judge([own, other]), "head_on")
+    assert e.start_step < 25
+    assert e.side_at_cpa == "port" and e.compliant is True
+    assert e.heading_change == pytest.approx(30)
+
+
+# ---------------------------------------------------------------- give-way (Rules 15-16)
+# The own ship heads north from the origin; the other comes from (100, 100) heading west at 3 m/s, so both
+# straight courses meet at (0, 100): the other is on the own starboard bow (45°) and the own ship gives way.
+def crossing(own_speed: float) -> list[np.ndarray]:
+    return [straight(0, 0, 0, own_speed), straight(100, 100, 270, 3)]
+
+
+def test_give_way_passing_astern_is_compliant():
+    # At 1.5 m/s the own ship reaches the crossing at t = 67, long after the other (t = 33): astern.
+    # CPA: relative (100 - 3t, 100 - 1.5t), closest at t = 40, 44.7 m.
+    e = only(judge(crossing(1.5)), "give_way")
+    assert not e.crossed_ahead and e.crossed_astern
+    assert e.cpa_distance == pytest.approx(44.7, abs=0.5)
+    assert e.compliant is True
+
+
+def test_give_way_crossing_ahead_violates():
+    # At 5 m/s the own ship crosses y = 100 at t = 20, 40 m ahead of the other's bow; CPA 34 m (> safe).
+    e = only(judge(crossing(5.0)), "give_way")
+    assert e.crossed_ahead and not e.crossed_astern
+    assert e.cpa_distance == pytest.approx(34.3, abs=0.5)
+    assert e.cpa_distance >= 2 * CONFIG.world.hitbox_radius
+    assert e.compliant is False
+
+
+def test_give_way_astern_but_too_close_violates():
+    # At 2.3 m/s the own ship passes astern (crossing at t = 43.5, the other 30 m beyond) but CPA is 18.5 m.
+    e = only(judge(crossing(2.3)), "give_way")
+    assert not e.crossed_ahead and e.crossed_astern
+    assert e.cpa_distance == pytest.approx(18.5, abs=0.5)
+    assert CONFIG.world.hitbox_radius < e.cpa_distance < 2 * CONFIG.world.hitbox_radius
+    assert e.compliant is False
+    # With a smaller safe distance the same encounter complies.
+    assert only(judge(crossing(2.3), safe_distance=15.0), "give_way").compliant is True
+
+
+def test_give_way_turn_to_starboard_passes_astern():
+    # Same crossing at 3 m/s (collision course); the own ship turns 90° to starboard and runs parallel to
+    # the other's reciprocal, then never crosses ahead of it.
+    own = turning(0, 0, 0, 3, start=10, rate=10, total=90)
+    e = only(judge([own, straight(100, 100, 270, 3)]), "give_way")
+    assert e.start_step < 10
+    assert not e.crossed_ahead
+    assert e.cpa_distance >= 2 * CONFIG.world.hitbox_radius
+    assert e.compliant is True
+
+
+# ---------------------------------------------------------------- overtaking (Rule 13)
+def test_overtaking_with_safe_cpa_is_compliant():
+    # Own at 4 m/s comes up from astern on a ship 60 m ahead at 2 m/s, 30 m abeam: CPA 30 m at t = 30.
+    e = only(judge([straight(0, 0, 0, 4), straight(30, 60, 0, 2)]), "overtaking")
+    assert e.start_step == 0 and e.cpa_distance == pytest.approx(30, abs=0.1)
+    assert e.compliant is True
+
+
+def test_overtaking_too_close_violates():
+    e = only(judge([straight(0, 0, 0, 4), straight(15, 60, 0, 2)]), "overtaking")
+    assert e.cpa_distance == pytest.approx(15, abs=0.1)
+    assert e.compliant is False
+    assert only(judge([straight(0, 0, 0, 4), straight(15, 60, 0, 2)], safe_distance=14), "overtaking").compliant
+
+
+# ---------------------------------------------------------------- stand-on (Rule 17)
+# The other comes from (-100, 100) heading east at 2 m/s: on the own port bow, crossing ahead -> stand-on.
+def test_stand_on_keeping_course():
+    e = only(judge([straight(0, 0, 0, 3), straight(-100, 100, 90, 2)]), "stand_on")
+    assert e.heading_change == 0 and e.kept_course
+    assert e.compliant is None
+
+
+def test_stand_on_turning_is_reported_not_judged():
+    own = turning(0, 0, 0, 3, start=10, rate=-5, total=-30)  # a 30° turn to port before CPA
+    encounters = judge([own, straight(-100, 100, 90, 2)])
+    e = only(encounters, "stand_on")
+    assert e.start_step < 10 < e.cpa_step
+    assert e.heading_change == pytest.approx(30) and not e.kept_course
+    assert e.compliant is None
+    summary = summarize_compliance(encounters)
+    assert summary["colreg_compliance"] is None  # not in the overall figure
+    assert summary["compliance_by_class"]["stand_on"] == 0.0
+    assert summary["encounters"] == {"head_on": 0, "give_way": 0, "overtaking": 0, "stand_on": 1, "total": 1}
+
+
+def test_stand_on_threshold_is_configurable():
+    own = turning(0, 0, 0, 3, start=10, rate=-5, total=-30)
+    e = only(
+        judge([own, straight(-100, 100, 90, 2)], compliance=ComplianceConfig(stand_on_heading_change=45)), "stand_on"
+    )
+    assert e.kept_course
+
+
+# ---------------------------------------------------------------- encounter bookkeeping
+def test_agents_judge_each_other_from_both_sides():
+    # Two agents head-on, port to port: each sees the other on its port side.
+    encounters = judge([straight(0, 0, 0, 3), straight(-30, 200, 180, 3)], n_agents=2)
+    assert sorted((e.agent, e.other, e.other_is_agent) for e in encounters) == [(0, 1, True), (1, 0, True)]
+    assert all(e.colreg_class == "head_on" and e.compliant for e in encounters)
+
+
+def test_a_finished_ship_ends_the_encounter_at_its_last_step():
+    # The other agent's episode ends at step 25 (alive until 24): its position at 25 is the last one seen.
+    alive = np.ones((T, 2), dtype=bool)
+    alive[25:, 1] = False
+    encounters = judge([straight(0, 0, 0, 3), straight(-30, 200, 180, 3)], n_agents=2, alive=alive)
+    e = next(e for e in encounters if e.agent == 0)
+    assert e.end_step == e.cpa_step == 25
+    assert e.cpa_distance > 30
+
+
+def test_a_new_encounter_after_a_wrap():
+    # The other passes, then jumps back ahead (a mover wrapping round the arena) and comes on again.
+    own = straight(0, 0, 0, 1)
+    other = straight(-30, 150, 180, 3)
+    other[60:] = straight(-30, 200 + 60, 180, 3, T - 60)
+    encounters = judge([own, other])
+    assert [e.colreg_class for e in encounters] == ["head_on", "head_on"]
+    assert encounters[0].end_step == 59 and encounters[1].start_step >= 60
+
+
+def test_separated_ships_end_the_encounter_and_may_meet_again():
+    # A head-on pass; the other runs on beyond the horizon, turns round and comes up from astern, faster:
+    # a second encounter, in which the own ship is being overtaken (stand-on).
+    steps = 150
+    own = straight(0, 0, 0, 1, steps)
+    other = path(-30, 150, np.where(np.arange(steps) < 60, 180.0, 0.0), 5)
+    first, second = judge([own, other])
+    assert (first.colreg_class, first.compliant) == ("head_on", True)
+    assert first.cpa_distance == pytest.approx(30) and first.end_step < 60
+    assert second.colreg_class == "stand_on" and second.start_step > 60
+    assert second.cpa_distance == pytest.approx(30)
+
+
+def test_batched_environments_match_single_ones():
+    cases = [crossing(5.0), crossing(1.5), [straight(0, 0, 0, 4), straight(15, 60, 0, 2)]]
+    parts = [records(c) for c in cases]
+    traj, live, classes = ([np.concatenate([p[k][t] for p in parts]) for t in range(T)] for k in range(3))
+    batched = judge_encounters(traj, live, classes, 1, CONFIG)
+    assert traj[0].shape == (3, 2, 4) and len(batched) == 3
+    for env, case in enumerate(cases):
+        (single,) = judge(case)
+        (mine,) = [e for e in batched if e.env == env]
+        assert mine == Encounter(**{**single.__dict__, "env": env})
+
+
+def test_no_encounter_beyond_the_horizon():
+    assert judge([straight(0, 0, 0, 3), straight(-150, 200, 180, 3)]) == []
+
+
+def test_input_validation():
+    traj, live, classes = records([straight(0, 0, 0, 3), straight(-30, 200, 180, 3)])
+    with pytest.raises(ValueError, match="one length"):
+        judge_encounters(traj, live[:-1], classes, 1)
+    with pytest.raises(ValueError, match="n_agents"):
+        judge_encounters(traj, live, classes, 3)
+    with pytest.raises(ValueError, match=r"alive\[0\]"):
+        judge_encounters(traj, [np.ones((1, 2), bool)] * T, classes, 1)
+    with pytest.raises(ValueError, match="safe_distance"):
+        judge_encounters(traj, live, classes, 1, safe_distance=-1.0)
+
+
+# ---------------------------------------------------------------- summary and config
+def enc(cls: str, compliant: bool | None, kept: bool = True) -> Encounter:
+    return Encounter(0, 0, 1, False, cls, 0, 5, 9, 100.0, 30.0, -90.0, "port", False, False, 0.0, kept, compliant)
+
+
+def test_summarize_compliance_mixed():
+    encounters = [
+        enc("head_on", True),
+        enc("head_on", False),
+        enc("give_way", True),
+        enc("give_way", True),
+        enc("give_way", False),
+        enc("overtaking", True),
+        enc("stand_on", None, kept=True),
+        enc("stand_on", None, kept=False),
+        enc("stand_on", None, kept=False),
+        enc("stand_on", None, kept=False),
+    ]
+    s = summarize_compliance(encounters)
+    assert s["colreg_compliance"] == pytest.approx(100 * 4 / 6)
+    assert s["compliance_by_class"] == pytest.approx(
+        {"head_on": 50.0, "give_way": 100 * 2 / 3, "overtaking": 100.0, "stand_on": 25.0}
+    )
+    assert s["encounters"] == {"head_on": 2, "give_way": 3, "overtaking": 1, "stand_on": 4, "total": 10}
+
+
+def test_summarize_compliance_empty():
+    s = summarize_compliance([])
+    assert s["colreg_compliance"] is None
+    assert s["compliance_by_class"] == dict.fromkeys(("head_on", "give_way", "overtaking", "stand_on"))
+    assert s["encounters"]["total"] == 0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"safe_distance": 0.0}, "safe_distance"),
+        ({"safe_distance": -3}, "safe_distance"),
+        ({"safe_distance": float("nan")}, "safe_distance"),
+        ({"safe_distance": True}, "safe_distance"),
+        ({"stand_on_heading_change": 0}, "stand_on_heading_change"),
+        ({"stand_on_heading_change": 200}, "stand_on_heading_change"),
+        ({"stand_on_heading_change": "10"}, "stand_on_heading_change"),
+    ],
+)
+def test_compliance_config_validation(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        ComplianceConfig(**kwargs)
+
+
+def test_compliance_config_defaults():
+    c = ComplianceConfig()
+    assert c.safe_distance is None and c.stand_on_heading_change == 10.0
+    assert ComplianceConfig(safe_distance=30).safe_distance == 30
+
+
+# ---------------------------------------------------------------- end to end
+def test_run_episodes_on_the_head_on_scenario():
+    path_ = scenario_path("head_on")
+    config, _ = make_world_config(path_, None, {})
+    world = World(config, 1, scenario=load_scenario(path_, config))
+    world.reset()
+    rec = run_episodes(config, GoalSeeker(), record=True, world=world)
+    encounters = judge_records(rec, config)
+    head_on = [e for e in encounters if e.colreg_class == "head_on" and e.other == 1]
+    assert len(head_on) == 1
+    e = head_on[0]
+    assert e.start_step <= e.cpa_step <= e.end_step < len(rec.trajectories)
+    # The goal seeker ignores the mover and runs into it, dead ahead.
+    assert OUTCOME_NAMES[int(rec.outcome[0])] == "ship"
+    assert e.cpa_distance <= config.world.hitbox_radius and e.compliant is False
+    summary = summarize_compliance(encounters)
+    assert summary["encounters"]["head_on"] == 1 and summary["colreg_compliance"] == 0.0
