@@ -5,8 +5,9 @@
 
 500 episodes per density from a fixed evaluation seed (disjoint from the training seeds), every episode in
 its own environment and all of them stepped together; episodes shorter than 20 steps are excluded, as in the
-paper, and the accuracy is also given without that exclusion. Prints a table; with ``--json``, one JSON line
-last: a list with one object per density.
+paper, and the accuracy is also given without that exclusion. The COLREG compliance of the agents'
+encounters (``marine_pz.eval.colregs_compliance``) is reported too. Prints a table; with ``--json``, one JSON
+line last: a list with one object per density.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from common import EVAL_SEED
 
 from marine_pz.core.config import EnvConfig
 from marine_pz.eval import GoalSeeker, PolicyController, RandomController, run_episodes, summarize
+from marine_pz.eval.colregs_compliance import judge_records, summarize_compliance
 
 ROWS = [
     ("accuracy", "accuracy %"),
@@ -70,22 +72,31 @@ def evaluate_single(args: argparse.Namespace) -> list[dict]:
             raise SystemExit(f"--density must be non-negative, got {k}")
         config = EnvConfig.from_flat(n_movers=k, n_static=k, colregs=not args.no_colregs)
         start = time.perf_counter()
-        records = run_episodes(config, controller, args.episodes, args.seed)
+        records = run_episodes(config, controller, args.episodes, args.seed, record=True)
         row = {"density": k, **summarize(records.outcome, records.steps, args.min_steps)}
+        row.update(summarize_compliance(judge_records(records, config)))
         row["seconds"] = round(time.perf_counter() - start, 3)
         results.append(row)
     return results
 
 
+def _cell(value) -> str:
+    text = "-" if value is None else f"{value:.2f}" if isinstance(value, float) else str(value)
+    return f"{text:>14}"
+
+
 def print_table(results: list[dict], title: str) -> None:
+    """The paper's rows, one column per density, then the COLREG compliance."""
     print(title)
-    header = f"{'density':<28}" + "".join(f"{r['density']:>9}" for r in results)
+    header = f"{'density':<28}" + "".join(_cell(r["density"]) for r in results)
     print(header)
     print("-" * len(header))
-    for key, label in ROWS:
-        print(f"{label:<28}" + "".join(f"{r[key]:>9.2f}" if isinstance(r[key], float) else f"{r[key]:>9}"
-                                        for r in results))  # fmt: skip
-    print(f"{'seconds':<28}" + "".join(f"{r['seconds']:>9.2f}" for r in results))
+    for key, label in [*ROWS, ("colreg_compliance", "COLREG compliance %")]:
+        print(f"{label:<28}" + "".join(_cell(r[key]) for r in results))
+    for name in ("head_on", "give_way", "overtaking", "stand_on"):
+        cells = [f"{_cell(r['compliance_by_class'][name]).strip()} ({r['encounters'][name]})" for r in results]
+        print(f"{'  ' + name + ' % (encounters)':<28}" + "".join(f"{c:>14}" for c in cells))
+    print(f"{'seconds':<28}" + "".join(_cell(r["seconds"]) for r in results))
 
 
 def main(argv: list[str] | None = None) -> list[dict]:

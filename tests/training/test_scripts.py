@@ -75,7 +75,8 @@ def test_evaluate_json(trained):
         assert EVAL_KEYS <= set(r) and r["episodes"] == 20
         total = r["accuracy"] + r["ship_collision"] + r["static_collision"] + r["wall_collision"] + r["timeout"]
         assert total == pytest.approx(100.0)
-    assert "accuracy %" in proc.stdout  # the human table too
+        assert {"colreg_compliance", "compliance_by_class", "encounters"} <= set(r)
+    assert "accuracy %" in proc.stdout and "COLREG compliance %" in proc.stdout  # the human table too
 
 
 @pytest.mark.parametrize("policy", ["random", "goal_seeker"])
