@@ -58,8 +58,10 @@ def config_from_checkpoint(path: str) -> PPOConfig:
     """The :class:`PPOConfig` a checkpoint was trained with."""
     saved = dict(load_checkpoint(path)["config"])
     saved["hidden"] = tuple(saved["hidden"])
-    fields = {f.name for f in dataclasses.fields(PPOConfig)}
-    return PPOConfig(**{k: v for k, v in saved.items() if k in fields})
+    unknown = sorted(set(saved) - {f.name for f in dataclasses.fields(PPOConfig)})
+    if unknown:
+        raise SystemExit(f"checkpoint {path} was trained with config fields this marine_pz lacks: {unknown}")
+    return PPOConfig(**saved)
 
 
 class RunLog:
