@@ -65,19 +65,27 @@ def config_from_checkpoint(path: str) -> PPOConfig:
 
 
 class RunLog:
-    """CSV rows and TensorBoard scalars of one run (appending when it resumes)."""
+    """CSV rows and TensorBoard scalars of one run.
 
-    def __init__(self, out: Path, resume: bool) -> None:
+    A resumed run (``resume_step`` not None) keeps the rows up to the checkpoint's step and drops any written
+    after it (by a run killed between two checkpoints), so the log has each update once.
+    """
+
+    def __init__(self, out: Path, resume_step: int | None = None) -> None:
         from torch.utils.tensorboard import SummaryWriter
 
         out.mkdir(parents=True, exist_ok=True)
         path = out / "progress.csv"
-        fresh = not (resume and path.exists())
-        self._file = path.open("w" if fresh else "a", newline="")
+        kept: list[dict[str, str]] = []
+        if resume_step is not None and path.exists():
+            with path.open(newline="") as f:
+                kept = [row for row in csv.DictReader(f) if int(row["global_step"]) <= resume_step]
+        self._file = path.open("w", newline="")
         self._csv = csv.DictWriter(self._file, fieldnames=CSV_FIELDS, extrasaction="ignore")
-        if fresh:
-            self._csv.writeheader()
-        self._tb = SummaryWriter(str(out / "tb"))
+        self._csv.writeheader()
+        self._csv.writerows(kept)
+        purge = None if resume_step is None else resume_step + 1
+        self._tb = SummaryWriter(str(out / "tb"), purge_step=purge)
 
     def write(self, row: dict[str, Any]) -> None:
         self._csv.writerow({k: ("" if v is None or (isinstance(v, float) and math.isnan(v)) else v)
@@ -115,7 +123,7 @@ def train(cfg: PPOConfig, mover_actions: Callable | None = None, evaluate: Calla
     if cfg.resume:
         ppo.load_state_dict(load_checkpoint(cfg.resume))
     evaluate = evaluate or (lambda p: evaluate_now(p, cfg.eval_density, cfg.eval_episodes))
-    log = RunLog(out, resume=bool(cfg.resume))
+    log = RunLog(out, resume_step=ppo.counters.global_step if cfg.resume else None)
     latest = out / "latest.pt"
     stop = {"now": False}
 

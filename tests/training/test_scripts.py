@@ -44,11 +44,15 @@ def test_single_agent_writes_log_and_checkpoints(trained):
 
 
 def test_resume_continues_the_run(trained, tmp_path):
+    # A stale row after the checkpoint (as a run killed between checkpoints leaves) is dropped on resume.
+    with (trained / "progress.csv").open("a") as f:
+        f.write("3,384" + "," * 22 + "\n")
     proc = run("training/single_agent.py", "--resume", str(trained / "latest.pt"), "--total-steps", "512",
                "--out", str(trained), "--no-progress")  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     rows = list(csv.DictReader((trained / "progress.csv").open()))
     assert [int(r["global_step"]) for r in rows] == [128, 256, 384, 512]
+    assert rows[2]["entropy"] != ""  # the stale row is gone, the resumed run wrote its own
     assert "n_envs=8" in proc.stdout  # the run's own config came back from the checkpoint
 
 
