@@ -10,7 +10,7 @@ $(STAMP): pyproject.toml Makefile
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet "torch==2.13.0"
-	$(PY) -m pip install --quiet -e ".[render,train,bench,dev]"
+	$(PY) -m pip install --quiet -e ".[render,train,bench,dev,sb3,rllib,torchrl]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -19,12 +19,12 @@ train: install
 	$(PY) training/single_agent.py
 
 test: install
-	$(PY) -m ruff check marine_pz tests training
+	$(PY) -m ruff check marine_pz tests training examples
 	$(PY) -m pytest -q
 
 lint: install
-	$(PY) -m ruff check marine_pz tests training
-	$(PY) -m ruff format --check marine_pz tests training
+	$(PY) -m ruff check marine_pz tests training examples
+	$(PY) -m ruff format --check marine_pz tests training examples
 
 bench: install
 	OMP_NUM_THREADS=1 $(PY) -m marine_pz.bench

@@ -29,7 +29,7 @@ CSV_FIELDS = [
     "goal_rate", "ship_rate", "static_rate", "wall_rate", "timeout_rate", "episode_length",
     "policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "explained_variance", "learning_rate",
     "eval_accuracy", "eval_ship_collision", "eval_static_collision", "eval_wall_collision", "eval_timeout",
-    "eval_mean_steps",
+    "eval_mean_steps", "eval_colreg_compliance",
 ]  # fmt: skip
 
 
@@ -102,24 +102,38 @@ class RunLog:
         self._tb.close()
 
 
-def evaluate_now(ppo: PPO, density: int, episodes: int) -> dict[str, float]:
-    """A deterministic evaluation of the current policy (the paper's protocol) at ``density``."""
+def evaluate_now(ppo: PPO, density: int | None, episodes: int, compliance: bool = False) -> dict[str, float]:
+    """A deterministic evaluation of the current policy (the paper's protocol).
+
+    Args:
+        ppo: the learner.
+        density: play at this paper density (k static obstacles, k random movers), or in the training world
+            itself when None (the shared trainer).
+        episodes: environments, one episode each.
+        compliance: also judge the COLREG compliance of the agents' encounters (``colreg_compliance``).
+    """
     from marine_pz.eval import PolicyController, run_episodes, summarize
-    from marine_pz.rl.policy import Policy
+    from marine_pz.eval.colregs_compliance import judge_records, summarize_compliance
+    from marine_pz.rl.policy import Policy, PolicyMovers
     from marine_pz.rl.ppo import env_config_of
 
     policy = Policy(ppo.model, ppo.obs_dim, ppo.cfg.frame_stack, deterministic=True)
-    records = run_episodes(env_config_of(ppo.cfg, density), PolicyController(policy), episodes, EVAL_SEED)
+    config = env_config_of(ppo.cfg, density)
+    movers = PolicyMovers(ppo.movers.policy) if ppo.movers is not None else None
+    records = run_episodes(config, PolicyController(policy), episodes, EVAL_SEED, record=compliance, movers=movers)
     ppo.model.train()
-    return summarize(records.outcome, records.steps)
+    row = summarize(records.outcome, records.steps)
+    if compliance:
+        row["colreg_compliance"] = summarize_compliance(judge_records(records, config))["colreg_compliance"]
+    return row
 
 
-def train(cfg: PPOConfig, mover_actions: Callable | None = None, evaluate: Callable | None = None) -> Path:
+def train(cfg: PPOConfig, evaluate: Callable[[PPO], dict[str, float]] | None = None) -> Path:
     """Run (or resume) a PPO training run as ``cfg`` says; returns the final checkpoint's path."""
     from tqdm import tqdm
 
     out = Path(cfg.out)
-    ppo = PPO(cfg, mover_actions=mover_actions)
+    ppo = PPO(cfg)
     if cfg.resume:
         ppo.load_state_dict(load_checkpoint(cfg.resume))
     evaluate = evaluate or (lambda p: evaluate_now(p, cfg.eval_density, cfg.eval_episodes))

@@ -2,12 +2,17 @@
 
     python training/evaluate.py --checkpoint checkpoints/single_agent.pt --density 1 2 3 4 5
     python training/evaluate.py --policy goal_seeker --json
+    python training/evaluate.py --checkpoint checkpoints/single_agent.pt --mover-policy checkpoints/shared_policy.pt
+    python training/evaluate.py --mode shared --checkpoint checkpoints/shared_policy.pt --n-agents 8
 
-500 episodes per density from a fixed evaluation seed (disjoint from the training seeds), every episode in
-its own environment and all of them stepped together; episodes shorter than 20 steps are excluded, as in the
+``--mode single`` (default): the paper's single learner among k random movers (or ``--mover-policy`` traffic)
+and k static obstacles, 500 episodes per density. ``--mode shared``: the world of ``shared_ppo.py``, every
+agent steered by the checkpoint (default 4 agents, 3 static obstacles, no movers), 500 episodes, every
+agent-episode counted. Each episode plays in its own environment, all of them stepped together, from a fixed
+evaluation seed disjoint from the training seeds; episodes shorter than 20 steps are excluded, as in the
 paper, and the accuracy is also given without that exclusion. The COLREG compliance of the agents'
-encounters (``marine_pz.eval.colregs_compliance``) is reported too. Prints a table; with ``--json``, one JSON
-line last: a list with one object per density.
+encounters (``marine_pz.eval.colregs_compliance``) is reported in both modes. Prints a table; with
+``--json``, one JSON line last: a list with one object per density (single), one object (shared).
 """
 
 from __future__ import annotations
@@ -36,20 +41,31 @@ ROWS = [
     ("timeout", "zero collision (timeout) %"),
     ("excluded", "excluded (< 20 steps)"),
 ]
+SHARED_KEYS = ("accuracy", "ship_ship_collision", "static_collision", "wall_collision", "timeout", "mean_steps",
+               "colreg_compliance", "compliance_by_class", "encounters")  # fmt: skip
+"""The keys of the ``--mode shared --json`` object (more follow them: the world, counts, the seconds)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--mode", choices=["single", "shared"], default="single",
+                   help="single: the paper's learner among movers, per density; shared: every agent a learner")
     p.add_argument("--checkpoint", help="a checkpoint of training/single_agent.py or shared_ppo.py")
     p.add_argument("--policy", choices=["checkpoint", "random", "goal_seeker"], default="checkpoint",
-                   help="evaluate the checkpoint (default) or a baseline")  # fmt: skip
-    p.add_argument("--density", type=int, nargs="+", default=[3], help="densities k (k static + k movers)")
-    p.add_argument("--episodes", type=int, default=500, help="episodes per density")
+                   help="evaluate the checkpoint (default) or a baseline")
+    p.add_argument("--density", type=int, nargs="+", default=[3], help="single mode: densities k (k static + k movers)")
+    p.add_argument("--n-agents", type=int, default=4, help="shared mode: agents per environment")
+    p.add_argument("--n-static", type=int, default=3, help="shared mode: static obstacles per environment")
+    p.add_argument("--n-movers", type=int, default=0, help="shared mode: movers per environment")
+    p.add_argument("--mover-policy", help="a checkpoint that steers the movers (COLREG-aware traffic) instead of "
+                   "random movers")
+    p.add_argument("--episodes", type=int, default=500, help="episodes (per density in single mode)")
     p.add_argument("--seed", type=int, default=EVAL_SEED, help="evaluation seed")
     p.add_argument("--min-steps", type=int, default=20, help="episodes shorter than this are excluded")
-    p.add_argument("--no-colregs", action="store_true", help="evaluate with the COLREG encoding off")
+    p.add_argument("--colregs", action=argparse.BooleanOptionalAction, default=None,
+                   help="COLREG encoding of the grid (default: as the checkpoint was trained; on for baselines)")
     p.add_argument("--json", action="store_true", help="print one JSON line last")
-    return p
+    return p  # fmt: skip
 
 
 def make_controller(args: argparse.Namespace):
@@ -64,20 +80,65 @@ def make_controller(args: argparse.Namespace):
     return PolicyController(load_policy(args.checkpoint))
 
 
+def trained_colregs(args: argparse.Namespace) -> bool:
+    """The COLREG encoding to evaluate with: ``--colregs``/``--no-colregs``, else the checkpoint's own."""
+    if args.colregs is not None:
+        return args.colregs
+    if args.policy != "checkpoint":
+        return True
+    from marine_pz.rl import load_checkpoint
+
+    return bool(load_checkpoint(args.checkpoint)["env_config"].get("colregs", True))
+
+
+def make_movers(args: argparse.Namespace):
+    if args.mover_policy is None:
+        return None
+    from marine_pz.rl import PolicyMovers
+
+    return PolicyMovers(args.mover_policy)
+
+
+def evaluate(args: argparse.Namespace, config: EnvConfig, controller, movers) -> dict:
+    """Outcome rates and COLREG compliance of ``args.episodes`` episodes of ``config``."""
+    start = time.perf_counter()
+    records = run_episodes(config, controller, args.episodes, args.seed, record=True, movers=movers)
+    row = summarize(records.outcome, records.steps, args.min_steps)
+    row.update(summarize_compliance(judge_records(records, config)))
+    row["seconds"] = round(time.perf_counter() - start, 3)
+    return row
+
+
 def evaluate_single(args: argparse.Namespace) -> list[dict]:
-    controller = make_controller(args)
+    controller, movers, colregs = make_controller(args), make_movers(args), trained_colregs(args)
+    behavior = "random" if movers is None else "policy"
     results = []
     for k in args.density:
         if k < 0:
             raise SystemExit(f"--density must be non-negative, got {k}")
-        config = EnvConfig.from_flat(n_movers=k, n_static=k, colregs=not args.no_colregs)
-        start = time.perf_counter()
-        records = run_episodes(config, controller, args.episodes, args.seed, record=True)
-        row = {"density": k, **summarize(records.outcome, records.steps, args.min_steps)}
-        row.update(summarize_compliance(judge_records(records, config)))
-        row["seconds"] = round(time.perf_counter() - start, 3)
-        results.append(row)
+        if movers is not None and k == 0:
+            raise SystemExit("--mover-policy needs movers: every --density must be at least 1")
+        config = EnvConfig.from_flat(n_movers=k, n_static=k, colregs=colregs, mover_behavior=behavior)
+        results.append({"density": k, **evaluate(args, config, controller, movers)})
     return results
+
+
+def evaluate_shared(args: argparse.Namespace) -> dict:
+    for name, low in (("n_agents", 1), ("n_static", 0), ("n_movers", 0)):
+        if getattr(args, name) < low:
+            raise SystemExit(f"--{name.replace('_', '-')} must be at least {low}, got {getattr(args, name)}")
+    movers = make_movers(args)
+    if movers is not None and args.n_movers == 0:
+        raise SystemExit("--mover-policy needs movers: pass --n-movers N")
+    config = EnvConfig.from_flat(n_agents=args.n_agents, n_static=args.n_static, n_movers=args.n_movers,
+                                 colregs=trained_colregs(args),
+                                 mover_behavior="random" if movers is None else "policy")  # fmt: skip
+    row = evaluate(args, config, make_controller(args), movers)
+    row["ship_ship_collision"] = row.pop("ship_collision")
+    row["agent_episodes"] = row.pop("episodes")
+    head = {k: row.pop(k) for k in SHARED_KEYS}
+    return {**head, "n_agents": args.n_agents, "n_static": args.n_static, "n_movers": args.n_movers,
+            "colregs": config.colreg.colregs, "episodes": args.episodes, **row}  # fmt: skip
 
 
 def _cell(value) -> str:
@@ -99,16 +160,36 @@ def print_table(results: list[dict], title: str) -> None:
     print(f"{'seconds':<28}" + "".join(_cell(r["seconds"]) for r in results))
 
 
-def main(argv: list[str] | None = None) -> list[dict]:
+def print_shared(row: dict, title: str) -> None:
+    print(title)
+    rows = [("accuracy", "accuracy %"), ("accuracy_all", "accuracy, all agent-episodes %"),
+            ("mean_steps", "mean time step"), ("ship_ship_collision", "ship-ship collision %"),
+            ("static_collision", "static collision %"), ("wall_collision", "wall collision %"),
+            ("timeout", "timeout %"), ("agent_episodes", "agent-episodes"), ("excluded", "excluded (< 20 steps)"),
+            ("colreg_compliance", "COLREG compliance %")]  # fmt: skip
+    for key, label in rows:
+        print(f"{label:<32}{_cell(row[key])}")
+    for name in ("head_on", "give_way", "overtaking", "stand_on"):
+        cell = f"{_cell(row['compliance_by_class'][name]).strip()} ({row['encounters'][name]})"
+        print(f"{'  ' + name + ' % (encounters)':<32}{cell:>14}")
+    print(f"{'seconds':<32}{_cell(row['seconds'])}")
+
+
+def main(argv: list[str] | None = None) -> list[dict] | dict:
     args = build_parser().parse_args(argv)
     if args.episodes < 1:
         raise SystemExit(f"--episodes must be positive, got {args.episodes}")
-    results = evaluate_single(args)
     name = args.checkpoint if args.policy == "checkpoint" else args.policy
-    print_table(results, f"{name}: {args.episodes} episodes per density, seed {args.seed}")
+    if args.mode == "shared":
+        result = evaluate_shared(args)
+        print_shared(result, f"{name}: {args.episodes} episodes of {args.n_agents} agents, {args.n_static} static, "
+                             f"{args.n_movers} movers, seed {args.seed}")  # fmt: skip
+    else:
+        result = evaluate_single(args)
+        print_table(result, f"{name}: {args.episodes} episodes per density, seed {args.seed}")
     if args.json:
-        print(json.dumps(results))
-    return results
+        print(json.dumps(result))
+    return result
 
 
 if __name__ == "__main__":

@@ -1,10 +1,11 @@
-"""Figures of the paper: the training curves (Fig. 7) and example trajectories with a collision grid (Fig. 8).
+"""Figures of the paper: training curves (Fig. 7), trajectories with a collision grid (Fig. 8), scenarios (Fig. 9).
 
     python training/plot.py curve --csv runs/fast_long/progress.csv
     python training/plot.py curve --csv runs/a/progress.csv --csv runs/b/progress.csv --x wall_time
     python training/plot.py curve --csv runs/fast_long/progress.csv --x episodes --logx
     python training/plot.py trajectories --checkpoint runs/fast_long/final.pt --episodes 2 --density 3
     python training/plot.py trajectories --policy goal_seeker --episodes 3
+    python training/plot.py scenarios --checkpoint checkpoints/shared_policy.pt
 
 ``curve`` draws three panels from the ``progress.csv`` of training runs (one row per PPO update): the
 failure rates by type (ship, static, wall collision and timeout, %), the success rate with the periodic
@@ -24,7 +25,12 @@ goals, the static obstacles with their hitboxes and the walls, the ships where t
 cones), and beside it the first agent's collision grid at that same moment. The grid is not recorded but
 rebuilt: the world's ships are set to the recorded state of that step and ``World.observe()`` is called.
 
-Both write a PNG (its folder is created) and print its path.
+``scenarios`` plays each scenario of the suite (``marine_pz/scenarios/*.json``, or those named with
+``--scenario``) once with the checkpoint steering every agent (and every ``"behavior": "policy"`` mover,
+unless ``--mover-policy`` names another checkpoint), and draws it as ``trajectories`` does, with the COLREG
+class each agent first saw each other ship under in the title; one PNG per scenario in ``--out-dir``.
+
+Each writes its PNG (its folder is created) and prints its path.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -238,11 +245,12 @@ def cmd_curve(args: argparse.Namespace) -> Path:
 
 
 # ---------------------------------------------------------------------------------------------- trajectories
-def make_controller(args: argparse.Namespace) -> tuple[Any, EnvConfig, str]:
+def make_controller(args: argparse.Namespace, scenarios: bool = False) -> tuple[Any, EnvConfig, str]:
     """The controller, the environment config it plays in, and its name, from ``--policy``/``--checkpoint``.
 
     A checkpoint plays in the environment it was trained in (agents, COLREG encoding, mover behaviour) at
-    ``--density``; a baseline in the default environment at ``--density``.
+    ``--density``; a baseline in the default environment at ``--density``. With ``scenarios`` the movers
+    come from the scenarios, whatever drove them in training.
     """
     from marine_pz.core.config import EnvConfig
     from marine_pz.eval import GoalSeeker, PolicyController
@@ -268,7 +276,7 @@ def make_controller(args: argparse.Namespace) -> tuple[Any, EnvConfig, str]:
         config = env_config_of(config_from_checkpoint(str(path)), args.density)
     except CheckpointError as err:
         raise SystemExit(str(err)) from err
-    if config.world.mover_behavior == "policy":
+    if config.world.mover_behavior == "policy" and not scenarios:
         raise SystemExit(f"{path} was trained with policy-driven movers, which this plot does not drive")
     return PolicyController(policy), config, f"{path.parent.name}/{path.name}"
 
@@ -362,7 +370,9 @@ def episode_title(outcomes: np.ndarray, lengths: np.ndarray, index: int) -> str:
     return f"Episode {index + 1}: " + "; ".join(f"ship_{i} {p}" for i, p in enumerate(parts))
 
 
-def plot_trajectories(world: World, records: EpisodeRecords, at: float, name: str, cones: bool = False) -> Figure:
+def plot_trajectories(
+    world: World, records: EpisodeRecords, at: float, name: str, cones: bool = False, titles: list[str] | None = None
+) -> Figure:
     """The Fig. 8 figure: per episode, the world with every path and, beside it, the first agent's grid.
 
     Args:
@@ -371,6 +381,7 @@ def plot_trajectories(world: World, records: EpisodeRecords, at: float, name: st
         at: the moment of the ships and the grid, a fraction of the first agent's episode.
         name: what played (in the row titles).
         cones: draw the ships' prediction cones at that moment too.
+        titles: a title per episode instead of ``Episode k: ...`` (the outcomes follow it).
     """
     from marine_pz.envs.render import draw_grid, draw_world
 
@@ -389,7 +400,10 @@ def plot_trajectories(world: World, records: EpisodeRecords, at: float, name: st
         draw_grid(ax_grid, grids[e, 0], world.layout, colorbar_ax=cax)
         ax_world.set_title(f"paths; ships at step {t}", fontsize=9)
         ax_grid.set_title(f"{world.agent_names[0]}'s collision grid at step {t} (bow up)", fontsize=9)
-        sub.suptitle(episode_title(outcomes[e], lengths[e], e) + f"  ({name})", fontsize=11, fontweight="bold")
+        title = episode_title(outcomes[e], lengths[e], e)
+        if titles is not None:
+            title = titles[e] + ": " + title.split(": ", 1)[1]
+        sub.suptitle(textwrap.fill(title + f"  ({name})", 110), fontsize=11, fontweight="bold")
     trajectory_legend(fig)
     return fig
 
@@ -405,6 +419,74 @@ def cmd_trajectories(args: argparse.Namespace) -> Path:
     controller, config, name = make_controller(args)
     world, records = play(config, controller, args.episodes, args.seed)
     return save(plot_trajectories(world, records, args.at, name, args.cones), Path(args.out))
+
+
+# ---------------------------------------------------------------------------------------------- scenarios
+def first_classes(world: World, records: EpisodeRecords, agents: range | None = None) -> str:
+    """``ship_0 head_on to mover_0; ...``: the COLREG class each agent first saw each other ship under within
+    its horizon (environment 0)."""
+    from marine_pz.core.colregs import CLASS_NAMES
+
+    A, horizon = world.n_agents, world.config.grid.horizon
+    seen: dict[tuple[int, int], str] = {}
+    for state, classes, alive in zip(records.trajectories, records.classes, records.alive, strict=True):
+        xy = state[0, :, :2]
+        near = np.hypot(*(xy[:A, None, :] - xy[None, :, :]).transpose(2, 0, 1)) <= horizon  # (A, N)
+        for a, j in zip(*np.nonzero((classes[0] != 0) & near & alive[0][:, None]), strict=True):
+            if agents is None or a in agents:
+                seen.setdefault((int(a), int(j)), CLASS_NAMES[classes[0, a, j]])
+    names = world.ship_names
+    return "; ".join(f"{names[a]} {c} to {names[j]}" for (a, j), c in sorted(seen.items())) or "no encounter"
+
+
+def play_scenario(args: argparse.Namespace, name: str, source: Any, controller: Any = None, base: Any = None):
+    """Play one scenario (a suite name's file, a path or a dict) once; returns the world and its records.
+
+    ``controller`` and ``base`` (the environment config it plays in) come from ``--checkpoint``/``--policy``
+    when not given. ``policy`` movers are driven by ``--mover-policy``, else by ``--checkpoint``.
+    """
+    from marine_pz.core.config import EnvConfig
+    from marine_pz.core.scenario import load_scenario
+    from marine_pz.core.world import World
+    from marine_pz.eval import run_episodes
+    from marine_pz.rl.policy import PolicyMovers
+
+    if controller is None:
+        args.density = 0
+        controller, base, _ = make_controller(args, scenarios=True)
+    scenario = load_scenario(source, base)
+    config = EnvConfig.from_flat(base=base, **scenario.config_fields())
+    world = World(config, 1, rng=np.random.default_rng([args.seed, 1]), scenario=scenario)
+    world.reset()
+    movers = None
+    if world.n_policy_movers:
+        driver = args.mover_policy or (args.checkpoint if args.policy != "goal_seeker" else None)
+        if driver is None:
+            raise SystemExit(f"scenario {name} has policy movers: pass --mover-policy (or --checkpoint)")
+        movers = PolicyMovers(driver)
+    return world, run_episodes(config, controller, record=True, world=world, movers=movers)
+
+
+def cmd_scenarios(args: argparse.Namespace) -> list[Path]:
+    """``scenarios``: play every scenario of the suite with the checkpoint, one PNG each."""
+    from marine_pz.scenarios import list_scenarios, scenario_path
+
+    names = args.scenario or list_scenarios()
+    unknown = sorted(set(names) - set(list_scenarios()))
+    if unknown:
+        raise SystemExit(f"unknown scenario(s) {unknown}; the suite has {list_scenarios()}")
+    if not 0.0 <= args.at <= 1.0:
+        raise SystemExit(f"--at must be a fraction in [0, 1], got {args.at}")
+    args.density = 0
+    controller, base, label = make_controller(args, scenarios=True)
+    paths = []
+    for name in names:
+        world, records = play_scenario(args, name, scenario_path(name), controller, base)
+        fig = plot_trajectories(world, records, args.at, label, args.cones, titles=[name])
+        fig.text(0.5, 0.905, first_classes(world, records, range(1)), ha="center", va="center", fontsize=7.5)
+        print(f"{name}: {first_classes(world, records)}")
+        paths.append(save(fig, Path(args.out_dir) / f"{name}.png"))
+    return paths
 
 
 # ---------------------------------------------------------------------------------------------- CLI
@@ -453,7 +535,25 @@ def add_trajectories(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_trajectories)
 
 
-SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [add_curve, add_trajectories]
+def add_scenarios(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "scenarios",
+        help="the scenario suite played by a checkpoint (paper Fig. 9)",
+        description="Each scenario of marine_pz/scenarios played once by a checkpoint, one PNG each (paper Fig. 9).",
+    )
+    p.add_argument("--checkpoint", help="a checkpoint of training/shared_ppo.py or single_agent.py")
+    p.add_argument("--policy", choices=["checkpoint", "goal_seeker"], default=None,
+                   help="play the checkpoint (default when one is given) or the goal-seeking baseline")  # fmt: skip
+    p.add_argument("--scenario", action="append", help="a scenario name (repeat; default: the whole suite)")
+    p.add_argument("--mover-policy", help="checkpoint for the scenarios' policy movers (default: --checkpoint)")
+    p.add_argument("--seed", type=int, default=7, help="seed (only random movers draw from it)")
+    p.add_argument("--at", type=float, default=1 / 3, help="moment of the ships and the grid, fraction of the episode")
+    p.add_argument("--cones", action="store_true", help="also draw the ships' prediction cones at that moment")
+    p.add_argument("--out-dir", default="figures/scenarios", help="folder of the PNGs (one per scenario)")
+    p.set_defaults(func=cmd_scenarios)
+
+
+SUBCOMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [add_curve, add_trajectories, add_scenarios]
 """Each adds one subcommand (its parser, with ``func`` the function that runs it)."""
 
 

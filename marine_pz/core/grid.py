@@ -88,6 +88,11 @@ class GridLayout:
         for name, value in derived.items():
             object.__setattr__(self, name, value)
 
+    def __getstate__(self) -> dict:
+        # The workspaces are scratch buffers, some views of others, which a pickled copy would split: a copy
+        # starts without them and allocates its own.
+        return {**self.__dict__, "_workspaces": {}}
+
     @property
     def n_cells(self) -> int:
         return len(self.centers)

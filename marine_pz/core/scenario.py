@@ -7,7 +7,11 @@ Format (world frame, metres, nautical degrees, m/s; ``rudder`` optional, default
        {"role": "agent", "x": 175, "y": 40, "heading": 0, "speed": 3, "goal": [175, 310]},
        {"role": "mover", "behavior": "constant", "x": 175, "y": 300, "heading": 180, "speed": 3},
        {"role": "mover", "behavior": "random", "x": 250, "y": 200, "heading": 270, "speed": 2.5, "rudder": 5},
+       {"role": "mover", "behavior": "policy", "x": 40, "y": 200, "heading": 90, "speed": 3, "goal": [320, 200]},
        {"role": "static", "x": 120, "y": 160}]}
+
+A ``policy`` mover is steered by a trained policy (``parallel_env(mover_policy=PATH)``) and needs a ``goal``;
+other movers take none.
 
 ``size`` is optional (default: the config's ``arena_size``). Agents are named ``ship_0, ship_1, ...`` and
 movers ``mover_0, ...`` in the order they appear. Every error is a :class:`ValueError` naming the ship's
@@ -32,7 +36,7 @@ __all__ = ["Scenario", "load_scenario"]
 
 _KEYS = {
     "agent": ({"role", "x", "y", "heading", "speed", "goal"}, {"rudder"}),
-    "mover": ({"role", "behavior", "x", "y", "heading", "speed"}, {"rudder"}),
+    "mover": ({"role", "behavior", "x", "y", "heading", "speed"}, {"rudder", "goal"}),
     "static": ({"role", "x", "y"}, set()),
 }
 
@@ -50,6 +54,8 @@ class Scenario:
     """(M, 5) float64, as agent_state."""
     mover_behavior: tuple[str, ...]
     """(M,) behaviour of each mover."""
+    mover_goal: np.ndarray
+    """(M, 2) float64 goals of the ``policy`` movers (NaN for the others)."""
     static_xy: np.ndarray
     """(S, 2) float64 positions (m)."""
     source: dict[str, Any]
@@ -84,6 +90,19 @@ def _number(i: int, ship: Mapping[str, Any], key: str) -> float:
     return float(value)
 
 
+def _goal(i: int, ship: Mapping[str, Any], x: float, y: float, size: float, radius: float) -> tuple[float, float]:
+    goal = ship["goal"]
+    if not isinstance(goal, (list, tuple)) or len(goal) != 2:
+        raise ValueError(f"scenario ship {i}: field 'goal' must be [x, y], got {goal!r}")
+    gx = _number(i, {"goal": goal[0]}, "goal")
+    gy = _number(i, {"goal": goal[1]}, "goal")
+    if not (0.0 <= gx <= size and 0.0 <= gy <= size):
+        raise ValueError(f"scenario ship {i}: field 'goal' = {list(goal)} is outside the arena")
+    if math.hypot(gx - x, gy - y) <= radius:
+        raise ValueError(f"scenario ship {i}: field 'goal' is within the goal radius ({radius} m) of the start")
+    return gx, gy
+
+
 def load_scenario(source: Mapping[str, Any] | str | PathLike, config: EnvConfig | None = None) -> Scenario:
     """Validate a scenario (a dict, or a path to a JSON file) against a config.
 
@@ -116,7 +135,7 @@ def load_scenario(source: Mapping[str, Any] | str | PathLike, config: EnvConfig 
         raise ValueError("scenario: field 'ships' must be a non-empty list")
 
     dyn, world = config.dynamics, config.world
-    agents, goals, movers, behaviors, statics = [], [], [], [], []
+    agents, goals, movers, behaviors, mover_goals, statics = [], [], [], [], [], []
     for i, ship in enumerate(ships):
         if not isinstance(ship, Mapping):
             raise ValueError(f"scenario ship {i}: must be a mapping, got {type(ship).__name__}")
@@ -150,19 +169,8 @@ def load_scenario(source: Mapping[str, Any] | str | PathLike, config: EnvConfig 
                 raise ValueError(
                     f"scenario ship {i}: field 'speed' = {speed} is outside [{dyn.speed_min}, {dyn.speed_max}]"
                 )
-            goal = ship["goal"]
-            if not isinstance(goal, (list, tuple)) or len(goal) != 2:
-                raise ValueError(f"scenario ship {i}: field 'goal' must be [x, y], got {goal!r}")
-            gx = _number(i, {"goal": goal[0]}, "goal")
-            gy = _number(i, {"goal": goal[1]}, "goal")
-            if not (0.0 <= gx <= size and 0.0 <= gy <= size):
-                raise ValueError(f"scenario ship {i}: field 'goal' = {list(goal)} is outside the arena")
-            if math.hypot(gx - x, gy - y) <= world.goal_radius:
-                raise ValueError(
-                    f"scenario ship {i}: field 'goal' is within the goal radius ({world.goal_radius} m) of the start"
-                )
             agents.append(state)
-            goals.append((gx, gy))
+            goals.append(_goal(i, ship, x, y, size, world.goal_radius))
         else:
             if speed < 0:
                 raise ValueError(f"scenario ship {i}: field 'speed' must be non-negative, got {speed}")
@@ -170,8 +178,15 @@ def load_scenario(source: Mapping[str, Any] | str | PathLike, config: EnvConfig 
                 raise ValueError(
                     f"scenario ship {i}: field 'behavior' must be one of {MOVER_BEHAVIORS}, got {ship['behavior']!r}"
                 )
+            if (ship["behavior"] == "policy") != ("goal" in ship):
+                raise ValueError(
+                    f"scenario ship {i}: a mover needs field 'goal' exactly when its behavior is 'policy'"
+                    f" (behavior {ship['behavior']!r}, goal {'given' if 'goal' in ship else 'missing'})"
+                )
             movers.append(state)
             behaviors.append(ship["behavior"])
+            has_goal = "goal" in ship
+            mover_goals.append(_goal(i, ship, x, y, size, world.goal_radius) if has_goal else (math.nan, math.nan))
     if not agents:
         raise ValueError("scenario: field 'ships' must contain at least one ship with role 'agent'")
 
@@ -190,6 +205,7 @@ def load_scenario(source: Mapping[str, Any] | str | PathLike, config: EnvConfig 
         agent_goal=np.array(goals, dtype=np.float64).reshape(-1, 2),
         mover_state=np.array(movers, dtype=np.float64).reshape(-1, 5),
         mover_behavior=tuple(behaviors),
+        mover_goal=np.array(mover_goals, dtype=np.float64).reshape(-1, 2),
         static_xy=np.array(statics, dtype=np.float64).reshape(-1, 2),
         source=json.loads(json.dumps(dict(source))),
     )

@@ -5,6 +5,11 @@ Ships come in three roles. The ``A`` agents and ``M`` movers are the *moving shi
 are steered by actions; movers are ``random`` (paper: a new rudder angle with probability 0.05 per step),
 ``constant`` (their rudder never changes) or ``policy`` (steered by actions given to :meth:`World.step`).
 
+A ``policy`` mover is traffic driven by a trained policy (:class:`marine_pz.rl.PolicyMovers`): it has a goal
+of its own and sees its own collision grid (:meth:`World.observe_movers`), but its episode never ends. When
+it reaches its goal it is given a new one, drawn like a spawn point; like every mover it wraps at the edges
+and is not stopped by collisions (only the agents' outcomes are judged).
+
 One step (Δt = 1 s): agents apply their actions, random movers may draw a new rudder, every moving ship
 follows the Nomoto model and moves along its new heading, movers that leave the arena reappear on the
 opposite edge, and every live agent's episode-end conditions are checked in SPEC §4's order (wall, static,
@@ -111,6 +116,10 @@ class World:
         self.goal_y = np.zeros((E, A))  # m
         self.static_x = np.zeros((E, S))  # m
         self.static_y = np.zeros((E, S))  # m
+        P = self.n_policy_movers
+        self.mover_goal_x = np.zeros((E, P))  # m, goals of the policy movers
+        self.mover_goal_y = np.zeros((E, P))  # m
+        self.episode = np.zeros(E, dtype=np.int64)  # resets of each environment so far
         self.alive = np.zeros((E, A), dtype=bool)
         self.steps = np.zeros((E, A), dtype=np.int32)  # steps of each agent's current episode
         self.outcome = np.zeros((E, A), dtype=np.int8)  # final outcome of each agent's episode
@@ -122,6 +131,10 @@ class World:
         self._rows = np.arange(A)[:, None]
         self._moving = np.ones((E, N), dtype=bool)  # moving ships still in the world; [:, :A] = alive
         self._random_mover = self.mover_behavior == _RANDOM
+        self._policy_cols = A + np.flatnonzero(self.mover_behavior == _POLICY)  # moving-ship index of each
+        self._mover_others = np.array(
+            [[j for j in range(N) if j != c] for c in self._policy_cols], dtype=np.intp
+        ).reshape(P, N - 1)
         ep = config.episode
         reward_of = np.zeros(len(OUTCOME_NAMES), dtype=np.float32)  # reward of each outcome code
         reward_of[[WALL, STATIC, SHIP]] = ep.collision_reward
@@ -130,8 +143,9 @@ class World:
 
     _STATE_FIELDS = (
         "x", "y", "heading", "speed", "rudder", "rate", "goal_x", "goal_y",
-        "static_x", "static_y", "alive", "steps", "outcome",
+        "static_x", "static_y", "alive", "steps", "outcome", "mover_goal_x", "mover_goal_y", "episode",
     )  # fmt: skip
+    _OPTIONAL_FIELDS = ("mover_goal_x", "mover_goal_y", "episode")  # absent from marine_pz 0.1 checkpoints
 
     def get_state(self) -> dict:
         """A copy of everything that evolves (ship arrays and the random generator), for checkpoints."""
@@ -142,8 +156,12 @@ class World:
     def set_state(self, state: dict) -> None:
         """Restore a :meth:`get_state` copy; shapes must match this world's."""
         for name in self._STATE_FIELDS:
-            value = np.asarray(state[name])
             current = getattr(self, name)
+            if name not in state and name in self._OPTIONAL_FIELDS:
+                if current.size and name != "episode":
+                    raise ValueError(f"world state lacks field {name!r}, which this world's policy movers need")
+                continue
+            value = np.asarray(state[name])
             if value.shape != current.shape:
                 raise ValueError(f"world state field {name!r} has shape {value.shape}, expected {current.shape}")
             setattr(self, name, value.astype(current.dtype, copy=True))
@@ -163,6 +181,7 @@ class World:
         self.alive[idx] = True
         self.steps[idx] = 0
         self.outcome[idx] = RUNNING
+        self.episode[idx] += 1
 
     def _place_scenario(self, idx: np.ndarray) -> None:
         sc = self.scenario
@@ -171,6 +190,9 @@ class World:
             arr[idx] = state[:, k]
         self.goal_x[idx], self.goal_y[idx] = sc.agent_goal[:, 0], sc.agent_goal[:, 1]
         self.static_x[idx], self.static_y[idx] = sc.static_xy[:, 0], sc.static_xy[:, 1]
+        if self.n_policy_movers:
+            goals = sc.mover_goal[self.mover_behavior == _POLICY]
+            self.mover_goal_x[idx], self.mover_goal_y[idx] = goals[:, 0], goals[:, 1]
 
     def _uniform_xy(self, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
         w = self.config.world
@@ -207,12 +229,26 @@ class World:
             self.rudder[ok, :A] = 0.0
             random_mover = self.mover_behavior == _RANDOM
             self.rudder[ok, A:] = np.where(random_mover, self.rng.uniform(-rmax, rmax, (n_ok, M)), 0.0)
+            if self.n_policy_movers:
+                cols = self._policy_cols
+                self.mover_goal_x[ok], self.mover_goal_y[ok] = self._new_mover_goals(self.x[ok][:, cols],
+                                                                                     self.y[ok][:, cols])  # fmt: skip
             pending = pending[bad]
             if pending.size == 0:
                 return
         raise RuntimeError(
             f"could not spawn a valid episode in {_MAX_SPAWN_TRIES} tries: the world is too dense for its arena"
         )
+
+    def _new_mover_goals(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Goals for policy movers at ``x, y`` (B, P): spawn points, redrawn while within 3 goal radii."""
+        gx, gy = self._uniform_xy(x.shape)
+        near = (gx - x) ** 2 + (gy - y) ** 2 <= (3.0 * self.config.world.goal_radius) ** 2
+        while near.any():
+            nx, ny = self._uniform_xy((int(near.sum()),))
+            gx[near], gy[near] = nx, ny
+            near = (gx - x) ** 2 + (gy - y) ** 2 <= (3.0 * self.config.world.goal_radius) ** 2
+        return gx, gy
 
     def _spawn_conflicts(self, ax, ay, gx, gy, x, y, sx, sy, present) -> np.ndarray:
         """(B,) bool: some agent starts inside a hitbox or within its goal radius.
@@ -303,7 +339,7 @@ class World:
         if self.n_policy_movers:
             if mover_actions is None:
                 raise ValueError(f"this world has {self.n_policy_movers} policy movers: pass mover_actions")
-            cols = A + np.flatnonzero(self.mover_behavior == _POLICY)
+            cols = self._policy_cols
             mover_actions = _check_actions(mover_actions, (E, cols.size), "mover_actions")
             self.speed[:, cols], self.rudder[:, cols] = apply_actions(
                 self.speed[:, cols], self.rudder[:, cols], mover_actions, d
@@ -319,6 +355,8 @@ class World:
         self.x, self.y = advance_position(self.x, self.y, self.heading, self.speed * moving, d.dt)
         if M:
             self._wrap_movers()
+        if self.n_policy_movers:
+            self._renew_mover_goals()
 
         outcome = self._check_outcomes(alive)
         ended = outcome != RUNNING
@@ -350,6 +388,15 @@ class World:
             if out.any():
                 coord[low], coord[high] = size, 0.0
                 other[out] = self.rng.uniform(0.0, size, int(out.sum()))
+
+    def _renew_mover_goals(self) -> None:
+        """A policy mover within the goal radius of its goal is given a new one."""
+        cols = self._policy_cols
+        x, y = self.x[:, cols], self.y[:, cols]
+        reached = (x - self.mover_goal_x) ** 2 + (y - self.mover_goal_y) ** 2 <= self.config.world.goal_radius**2
+        if reached.any():
+            gx, gy = self._new_mover_goals(x[reached][None], y[reached][None])
+            self.mover_goal_x[reached], self.mover_goal_y[reached] = gx[0], gy[0]
 
     def _check_outcomes(self, alive: np.ndarray) -> np.ndarray:
         """(E, A) int8 outcome of each live agent after the move, in SPEC §4's order (safety first)."""
@@ -411,6 +458,43 @@ class World:
             ship_visible=visible,
             ship_class=codes,
             observer_active=self.alive,
+        )
+
+    def observe_movers(self) -> np.ndarray:
+        """The collision grid of every ``policy`` mover, as an agent would see it (goal, walls, obstacles,
+        every other moving ship in the world with its predictions and COLREG class).
+
+        Returns:
+            ``(E, P)`` float32 grids, P the number of policy movers (mover order).
+        """
+        cfg, cols, others = self.config, self._policy_cols, self._mover_others
+        moving = self._moving
+        moving[:, : self.n_agents] = self.alive
+        tx, ty = self.x[:, others], self.y[:, others]
+        heading, speed = self.heading[:, others], self.speed[:, others]
+        visible = moving[:, others]
+        own_x, own_y, own_heading = self.x[:, cols], self.y[:, cols], self.heading[:, cols]
+        codes = colregs.classify_batch(
+            tx - own_x[..., None], ty - own_y[..., None], own_heading[..., None], self.speed[:, cols, None],
+            heading, speed, cfg.colreg, cfg.grid.horizon,
+        )  # fmt: skip
+        codes = np.where(visible, codes, colregs.NONE).astype(np.int8)
+        return build_grids(
+            self.layout,
+            own_x=own_x,
+            own_y=own_y,
+            own_heading=own_heading,
+            goal_x=self.mover_goal_x,
+            goal_y=self.mover_goal_y,
+            static_x=self.static_x,
+            static_y=self.static_y,
+            ship_x=tx,
+            ship_y=ty,
+            ship_heading=heading,
+            ship_speed=speed,
+            ship_visible=visible,
+            ship_class=codes,
+            observer_active=np.ones(own_x.shape, dtype=bool),
         )
 
     @property

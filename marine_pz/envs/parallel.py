@@ -114,6 +114,10 @@ class MarineParallelEnv(ParallelEnv):
     ## Arguments
     ``marine_pz.parallel_env(scenario=None, render_mode=None, **config_fields)``. ``scenario``: a dict or the
     path of a JSON file (see ``marine_pz.core.scenario``). ``render_mode``: ``"rgb_array"`` or ``"human"``.
+    ``mover_policy``: the path of a checkpoint (e.g. ``checkpoints/shared_policy.pt``, or a loaded
+    ``marine_pz.rl.Policy``) that steers the movers: COLREG-aware traffic instead of random movers. Each
+    policy mover has a goal of its own, given a new one whenever it arrives, and never leaves the world; in a
+    scenario, the movers with ``"behavior": "policy"`` are the ones it steers.
     Config fields (flat keyword arguments, defaults from SPEC; see ``marine_pz.core.config``):
 
     | field | default | unit | meaning |
@@ -125,7 +129,7 @@ class MarineParallelEnv(ParallelEnv):
     | spawn_margin | 20 | m | starts and goals spawn in [margin, size-margin]² |
     | hitbox_radius | 13 | m | collision distance |
     | goal_radius | 15 | m | goal distance (paper text; its Table 1 swaps 13/15) |
-    | mover_behavior | random | | ``random``, ``constant`` or ``policy`` |
+    | mover_behavior | random | | ``random``, ``constant`` or ``policy`` (set by ``mover_policy``) |
     | mover_speed_min, mover_speed_max | 1, 5 | m/s | spawned mover speeds |
     | mover_rudder_change_prob | 0.05 | | random movers' chance of a new rudder per step |
     | nomoto_gain, nomoto_time_constant | 0.54, 0.35 | 1/s, s | Nomoto K and T |
@@ -166,14 +170,30 @@ class MarineParallelEnv(ParallelEnv):
         scenario: Scenario | dict | str | PathLike | None = None,
         render_mode: str | None = None,
         config: EnvConfig | None = None,
+        mover_policy: str | PathLike | Any | None = None,
         **config_fields: Any,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        if mover_policy is not None and scenario is None:
+            behavior = config_fields.setdefault("mover_behavior", "policy")
+            if behavior != "policy":
+                raise ValueError(f"mover_policy drives 'policy' movers, but mover_behavior={behavior!r} was given")
         self.config, self.scenario = make_world_config(scenario, config, config_fields)
         self.render_mode = render_mode
         self._rng = np.random.default_rng()
         self.world = World(self.config, 1, rng=self._rng, scenario=self.scenario)
+        self._movers = None
+        if self.world.n_policy_movers and mover_policy is None:
+            raise ValueError(
+                f"this world has {self.world.n_policy_movers} 'policy' mover(s): pass mover_policy=PATH (a checkpoint)"
+            )
+        if mover_policy is not None:
+            if not self.world.n_policy_movers:
+                raise ValueError("mover_policy was given, but this world has no 'policy' movers")
+            from marine_pz.rl.policy import PolicyMovers  # torch, only for policy-driven traffic
+
+            self._movers = PolicyMovers(mover_policy)
         self.possible_agents = list(self.world.agent_names)
         self.agents: list[str] = []
         self._index = {name: i for i, name in enumerate(self.possible_agents)}
@@ -204,6 +224,8 @@ class MarineParallelEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
             self.world.rng = self._rng
         self.world.reset()
+        if self._movers is not None:
+            self._movers.reset(self.world)
         self.agents = list(self.possible_agents)
         self._grids = self.world.observe()
         obs = {a: self._grids[0, i] for i, a in enumerate(self.agents)}
@@ -225,7 +247,7 @@ class MarineParallelEnv(ParallelEnv):
         act = np.zeros((1, len(self.possible_agents)), dtype=np.int64)
         for agent, action in actions.items():
             act[0, self._index[agent]] = _action_value(agent, action)
-        result = self.world.step(act)
+        result = self.world.step(act, self._movers(self.world) if self._movers is not None else None)
         self._grids = self.world.observe()
         acting = self.agents
         obs = {a: self._grids[0, self._index[a]] for a in acting}  # views of this step's fresh grids
@@ -273,6 +295,12 @@ class MarineParallelEnv(ParallelEnv):
         if self._renderer is None:
             self._renderer = Renderer(self.world, self.render_mode, fps=self.metadata["render_fps"])
         return self._renderer.render(self._grids[0])
+
+    def __getstate__(self) -> dict[str, Any]:
+        # A renderer holds a matplotlib figure (a window in human mode) that does not pickle; the copy draws its own.
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
 
     def close(self) -> None:
         if self._renderer is not None:

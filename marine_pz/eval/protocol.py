@@ -117,6 +117,7 @@ def run_episodes(
     seed: int = 2023,
     record: bool = False,
     world: World | None = None,
+    movers=None,
 ) -> EpisodeRecords:
     """Play one episode in each of ``episodes`` environments, all stepped together.
 
@@ -128,11 +129,17 @@ def run_episodes(
         record: keep the ships' states and COLREG classes of every step (for plots and the COLREG evaluation).
         world: an already reset world to use instead (e.g. a scenario); ``config``/``episodes``/``seed`` are
             then ignored.
+        movers: drives the world's ``policy`` movers (a :class:`marine_pz.rl.PolicyMovers`); required when
+            the world has any.
     """
     if world is None:
         world = World(config, episodes, rng=np.random.default_rng([seed, 1]))
         world.reset()
     controller.reset(world)
+    if world.n_policy_movers and movers is None:
+        raise ValueError(f"the world has {world.n_policy_movers} policy movers: pass movers (a PolicyMovers)")
+    if movers is not None:
+        movers.reset(world)
     records = EpisodeRecords(np.zeros(0, int), np.zeros(0, int))
     outcome = np.zeros((world.n_envs, world.n_agents), int)
     steps = np.zeros((world.n_envs, world.n_agents), int)
@@ -142,7 +149,8 @@ def run_episodes(
             records.trajectories.append(np.stack([world.x, world.y, world.heading, world.speed], -1))
             records.alive.append(world.alive.copy())
             records.classes.append(world.classes.copy())
-        result = world.step(controller.actions(world, grids))
+        actions = controller.actions(world, grids)
+        result = world.step(actions, movers(world) if movers is not None else None)
         ended = result.outcome != 0
         outcome[ended], steps[ended] = result.outcome[ended], result.steps[ended]
         grids = world.observe()

@@ -2,16 +2,18 @@
 
 from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from marine_pz.rl.frame_stack import FrameStack
-from marine_pz.rl.policy import Policy, load_policy
-from marine_pz.rl.ppo import PPO, PRESETS, PPOConfig
+from marine_pz.rl.policy import Policy, PolicyMovers, load_policy
+from marine_pz.rl.ppo import PPO, PRESETS, SHARED_PRESETS, PPOConfig
 
 __all__ = [
     "PPO",
     "PRESETS",
+    "SHARED_PRESETS",
     "CheckpointError",
     "FrameStack",
     "PPOConfig",
     "Policy",
+    "PolicyMovers",
     "load_checkpoint",
     "load_policy",
     "save_checkpoint",

@@ -12,7 +12,7 @@ from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
 from marine_pz.rl.frame_stack import FrameStack
 from marine_pz.rl.networks import ActorCritic
 
-__all__ = ["Policy", "load_policy"]
+__all__ = ["Policy", "PolicyMovers", "load_policy"]
 
 
 class Policy:
@@ -99,3 +99,40 @@ def load_policy(path: str | os.PathLike, deterministic: bool = True, seed: int =
     except (KeyError, RuntimeError, TypeError, ValueError) as err:
         raise CheckpointError(f"checkpoint {path} does not hold a matching network: {err}") from err
     return Policy(model, spec["obs_dim"], spec["frame_stack"], deterministic=deterministic, seed=seed)
+
+
+class PolicyMovers:
+    """Drives the ``policy`` movers of a batched world with a trained policy (COLREG-aware traffic).
+
+    Each mover keeps a frame stack of its own grids (:meth:`World.observe_movers`), cleared whenever its
+    environment restarts. Call :meth:`reset` once with the world, then ``movers(world)`` before each
+    ``world.step(actions, movers(world))``.
+
+    Args:
+        policy: a :class:`Policy`, or the path of a checkpoint to load one from (greedy).
+    """
+
+    def __init__(self, policy: Policy | str | os.PathLike) -> None:
+        self.policy = policy if isinstance(policy, Policy) else load_policy(policy)
+        self.stack: FrameStack | None = None
+        self._episode: np.ndarray | None = None
+        self._n_envs = 0
+
+    def reset(self, world) -> None:
+        """Fresh frame stacks for every policy mover of ``world``."""
+        self._n_envs, P = world.n_envs, world.n_policy_movers
+        self.stack = self.policy.new_stack(world.n_envs * P)
+        self._episode = world.episode.copy()
+
+    def __call__(self, world) -> np.ndarray:
+        """``(E, P)`` actions of the world's policy movers for the coming step."""
+        if self.stack is None or self._n_envs != world.n_envs:
+            self.reset(world)
+        P = world.n_policy_movers
+        restarted = world.episode != self._episode
+        if restarted.any():
+            self.stack.reset(np.repeat(restarted, P))
+            self._episode = world.episode.copy()
+        grids = world.observe_movers()
+        stacked = self.stack.push(grids.reshape(world.n_envs * P, -1))
+        return self.policy.act_batch(stacked).reshape(world.n_envs, P)

@@ -28,8 +28,9 @@ from marine_pz.core.config import EnvConfig
 from marine_pz.core.world import OUTCOME_NAMES, World
 from marine_pz.rl.frame_stack import FrameStack
 from marine_pz.rl.networks import ActorCritic
+from marine_pz.rl.policy import PolicyMovers
 
-__all__ = ["PPO", "PRESETS", "PPOConfig", "env_config_of"]
+__all__ = ["PPO", "PRESETS", "SHARED_PRESETS", "PPOConfig", "env_config_of"]
 
 N_ACTIONS = 5
 
@@ -185,6 +186,32 @@ PRESETS: dict[str, PPOConfig] = {
     "fast": PPOConfig(),
 }
 
+SHARED_PRESETS: dict[str, PPOConfig] = {
+    # Every ship a learner (training/shared_ppo.py): 4 agents and 3 static obstacles in the 350 m arena, the
+    # paper's density 3 with the random movers replaced by learners. The algorithm is the single-learner
+    # `fast` preset with 2 × 256 hidden units at 5e-4 (the larger network learned faster per wall-clock second
+    # in our single-learner trials) on 128 environments × 4 agents × 32 steps (16,384 rows, of which the
+    # ships still at sea are the samples). An environment restarts when its last agent is done
+    # (auto_reset="env"): training then sees exactly the situations the evaluation plays (every ship starts
+    # together, the traffic thins out as ships arrive), and every episode draws new static obstacles; the
+    # finished ships' rows cost one forward pass each and are masked out of the update.
+    "fast": dataclasses.replace(
+        PRESETS["fast"],
+        n_agents=4,
+        n_movers=0,
+        n_static=3,
+        n_envs=128,
+        hidden=(256, 256),
+        learning_rate=5e-4,
+        total_steps=12_000_000,
+        out="runs/shared",
+    ),
+    # The paper's learner (SPEC §8) on the shared world: 100 environments × 4 agents × 75 steps ≈ 30,000 rows.
+    "paper": dataclasses.replace(
+        PRESETS["paper"], n_agents=4, n_movers=0, n_static=3, rollout_steps=75, out="runs/shared_paper"
+    ),
+}
+
 
 def env_config_of(cfg: PPOConfig, density: int | None = None) -> EnvConfig:
     """The environment config a PPO config trains in (optionally at another density)."""
@@ -222,18 +249,17 @@ class PPO:
     """A PPO learner over the rows of one batched world.
 
     Args:
-        cfg: the run's config.
-        mover_actions: optional callable ``(world) -> (E, P) actions`` for ``policy`` movers.
+        cfg: the run's config; with ``mover_policy`` set, that checkpoint drives the world's movers.
     """
 
-    def __init__(self, cfg: PPOConfig, mover_actions=None) -> None:
+    def __init__(self, cfg: PPOConfig) -> None:
         self.cfg = cfg
         torch.set_num_threads(cfg.torch_threads)
         self.env_config = env_config_of(cfg)
         self.world = World(
             self.env_config, cfg.n_envs, rng=np.random.default_rng([cfg.seed, 0]), auto_reset=cfg.auto_reset
         )
-        self.mover_actions = mover_actions
+        self.movers = PolicyMovers(cfg.mover_policy) if cfg.mover_policy is not None else None
         self.obs_dim = self.world.layout.n_cells
         self.rows = cfg.n_envs * cfg.n_agents
         torch.manual_seed(cfg.seed)
@@ -251,6 +277,8 @@ class PPO:
         self.values = torch.zeros((T, R))
         self.valid = torch.zeros((T, R), dtype=torch.bool)  # the row's ship was in the world
         self.world.reset()
+        if self.movers is not None:
+            self.movers.reset(self.world)
         self.next_obs = torch.from_numpy(self.stack.push(self.world.observe().reshape(R, -1)).copy())
         self.recent: list[tuple[int, int]] = []  # (outcome code, length) of episodes since the last log
 
@@ -269,7 +297,7 @@ class PPO:
             self.logprobs[t] = torch.log_softmax(logits, -1).gather(1, action[:, None]).squeeze(1)
             self.actions[t] = action
             self.valid[t] = alive
-            mover = self.mover_actions(world) if self.mover_actions is not None else None
+            mover = self.movers(world) if self.movers is not None else None
             result = world.step(action.numpy().reshape(E, A), mover)
             ended = (result.terminated | result.truncated).reshape(R)
             self.rewards[t] = torch.from_numpy(result.reward.reshape(R))
@@ -397,7 +425,11 @@ class PPO:
             "frame_stack_buffer": torch.from_numpy(self.stack.buffer.copy()),
             "next_obs": self.next_obs.clone(),
             "counters": dataclasses.asdict(self.counters),
-        }
+            **({} if self.movers is None else {
+                "mover_stack_buffer": torch.from_numpy(self.movers.stack.buffer.copy()),
+                "mover_episode": torch.from_numpy(self.movers._episode.copy()),
+            }),
+        }  # fmt: skip
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Continue from a :meth:`state_dict` (the config must describe the same world and network)."""
@@ -410,3 +442,6 @@ class PPO:
         self.stack.buffer[:] = state["frame_stack_buffer"].numpy()
         self.next_obs = state["next_obs"].clone()
         self.counters = Counters(**state["counters"])
+        if self.movers is not None:
+            self.movers.stack.buffer[:] = state["mover_stack_buffer"].numpy()
+            self.movers._episode = state["mover_episode"].numpy().copy()

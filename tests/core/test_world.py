@@ -239,3 +239,22 @@ def test_soak_1e5_random_steps():
         assert np.isfinite(w.x).all() and np.isfinite(w.heading).all()
         outcomes += np.bincount(result.outcome.ravel(), minlength=6)
     assert outcomes[1:].all()  # every outcome happened
+
+
+def test_a_pickled_world_continues_identically():
+    import pickle
+
+    config = EnvConfig.from_flat(n_agents=3, n_movers=2, n_static=3)
+    world = World(config, 4, rng=np.random.default_rng(5))
+    world.reset()
+    world.observe()  # the layout now holds scratch buffers (views of one another) for these sizes
+    rng = np.random.default_rng(0)
+    for _ in range(15):
+        world.step(rng.integers(0, 5, (4, 3)))
+    copy = pickle.loads(pickle.dumps(world))
+    for _ in range(40):
+        actions = rng.integers(0, 5, (4, 3))
+        a, b = world.step(actions), copy.step(actions)
+        np.testing.assert_array_equal(a.outcome, b.outcome)
+        np.testing.assert_array_equal(world.observe(), copy.observe())
+    assert not world.alive.all()  # finished ships were part of it (they see no walls, in either copy)

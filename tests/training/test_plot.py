@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import importlib.util
+import json
 import struct
 import subprocess
 import sys
@@ -185,3 +186,33 @@ def test_trajectories_on_a_missing_checkpoint_names_it(tmp_path: Path):
     result = run_plot("trajectories", "--checkpoint", str(missing), "--out", str(tmp_path / "x.png"))
     assert result.returncode != 0
     assert str(missing) in result.stderr
+
+
+def test_scenarios_draws_every_scenario_of_the_suite(tiny_checkpoint: Path, tmp_path: Path):
+    from marine_pz.scenarios import list_scenarios
+
+    out = tmp_path / "scenarios"
+    result = run_plot("scenarios", "--checkpoint", str(tiny_checkpoint), "--out-dir", str(out), timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.stem for p in out.glob("*.png")) == list_scenarios()
+    for path in out.glob("*.png"):
+        assert_png(path)
+    lines = result.stdout.splitlines()
+    for name in list_scenarios():  # the classes each agent first saw each other ship under
+        (line,) = [x for x in lines if x.startswith(f"{name}: ")]
+        assert "ship_0 " in line and " to " in line
+
+
+def test_scenarios_with_policy_movers_and_unknown_names(tiny_checkpoint: Path, tmp_path: Path):
+    from marine_pz.scenarios import scenario_path
+
+    result = run_plot("scenarios", "--policy", "goal_seeker", "--scenario", "nope", "--out-dir", str(tmp_path))
+    assert result.returncode != 0 and "unknown scenario(s) ['nope']" in result.stderr
+    # The head-on mover, turned into COLREG-aware traffic, is driven by --mover-policy.
+    module = load_plot_module()
+    source = json.loads(scenario_path("head_on").read_text())
+    source["ships"][1].update(behavior="policy", goal=[175.0, 20.0])
+    args = module.build_parser().parse_args(["scenarios", "--policy", "goal_seeker", "--mover-policy",
+                                             str(tiny_checkpoint), "--out-dir", str(tmp_path)])  # fmt: skip
+    world, records = module.play_scenario(args, "head_on_policy", source)
+    assert world.n_policy_movers == 1 and len(records.trajectories) > 2

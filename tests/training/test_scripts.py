@@ -1,6 +1,7 @@
 """The training and evaluation scripts as users run them, with tiny budgets."""
 
 import csv
+import itertools
 import json
 import subprocess
 import sys
@@ -112,3 +113,66 @@ def test_outcome_counting_on_hand_built_episodes():
     assert r["mean_steps_all"] == pytest.approx(steps.mean())
     with pytest.raises(ValueError, match="1-D"):
         summarize(outcome, steps[:3])
+
+
+SHARED_KEYS = {"accuracy", "ship_ship_collision", "static_collision", "wall_collision", "timeout", "mean_steps",
+               "colreg_compliance", "compliance_by_class", "encounters"}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def shared(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("shared")
+    tiny = [*TINY[:-1], "0.001", "--eval-episodes", "3"]  # evaluate after every update
+    proc = run("training/shared_ppo.py", "--total-steps", "600", "--out", str(out), *tiny)
+    assert proc.returncode == 0, proc.stderr
+    assert "n_agents=4" in proc.stdout and "n_static=3" in proc.stdout and "n_movers=0" in proc.stdout
+    return out
+
+
+def test_shared_ppo_trains_logs_and_evaluates(shared):
+    assert (shared / "final.pt").is_file()
+    rows = list(csv.DictReader((shared / "progress.csv").open()))
+    # 8 envs × 4 agents × 16 steps = 512 rows per update, of which only the ships at sea count as steps.
+    assert len(rows) >= 2 and int(rows[-1]["global_step"]) >= 600
+    assert all(int(r["global_step"]) - int(p["global_step"]) <= 512 for p, r in itertools.pairwise(rows))
+    assert all(r["eval_accuracy"] != "" and r["eval_colreg_compliance"] != "" for r in rows)
+    from marine_pz.rl import load_checkpoint
+
+    state = load_checkpoint(shared / "final.pt")
+    assert state["env_config"]["n_agents"] == 4 and state["config"]["auto_reset"] == "env"
+
+
+def test_shared_ppo_resumes_and_refuses_one_agent(shared):
+    proc = run("training/shared_ppo.py", "--resume", str(shared / "latest.pt"), "--total-steps", "1200",
+               "--out", str(shared), "--no-progress", "--eval-every-s", "0")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    steps = [int(r["global_step"]) for r in csv.DictReader((shared / "progress.csv").open())]
+    assert steps == sorted(steps) and len(set(steps)) == len(steps) and steps[-1] >= 1200
+    proc = run("training/shared_ppo.py", "--n-agents", "1", "--no-progress")
+    assert proc.returncode != 0 and "single_agent.py" in proc.stderr
+
+
+@pytest.mark.parametrize("n_agents", [4, 8])
+def test_evaluate_shared_json(shared, n_agents):
+    proc = run("training/evaluate.py", "--mode", "shared", "--checkpoint", str(shared / "final.pt"),
+               "--n-agents", str(n_agents), "--episodes", "6", "--json")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert isinstance(r, dict) and SHARED_KEYS <= set(r)
+    assert r["n_agents"] == n_agents and r["agent_episodes"] == 6 * n_agents and r["episodes"] == 6
+    total = r["accuracy"] + r["ship_ship_collision"] + r["static_collision"] + r["wall_collision"] + r["timeout"]
+    assert total == pytest.approx(100.0)
+    assert set(r["compliance_by_class"]) == {"head_on", "give_way", "overtaking", "stand_on"}
+    assert r["encounters"]["total"] == sum(r["encounters"][k] for k in r["compliance_by_class"])
+    assert "COLREG compliance %" in proc.stdout and "ship-ship collision %" in proc.stdout
+
+
+def test_evaluate_single_among_policy_movers(shared):
+    proc = run("training/evaluate.py", "--policy", "goal_seeker", "--mover-policy", str(shared / "final.pt"),
+               "--episodes", "5", "--density", "2", "--json")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    (r,) = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert EVAL_KEYS <= set(r) and r["density"] == 2
+    proc = run("training/evaluate.py", "--policy", "goal_seeker", "--mover-policy", str(shared / "final.pt"),
+               "--density", "0")  # fmt: skip
+    assert proc.returncode != 0 and "--mover-policy needs movers" in proc.stderr

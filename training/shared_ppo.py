@@ -1,0 +1,37 @@
+"""Train one policy shared by every ship: 4 learning agents and 3 static obstacles (COLREG-aware traffic).
+
+    python training/shared_ppo.py                        # the `fast` shared preset (4 agents, 3 static)
+    python training/shared_ppo.py --no-colregs           # the ablation: the same run without the COLREG encoding
+    python training/shared_ppo.py --n-agents 8 --n-movers 2   # more learners, random movers mixed in
+    python training/shared_ppo.py --resume runs/shared/latest.pt
+    python training/shared_ppo.py --help                 # every field of the config, with its meaning
+
+Parameter sharing: every agent of every environment is a row of one PPO (each live agent-step is one sample
+of one policy); a ship that ends leaves its environment, which restarts when its last agent is done. The
+periodic evaluation plays the training world itself (500 episodes from the fixed evaluation seed) and logs
+the COLREG compliance beside the outcome rates. Progress bar, ``progress.csv``, TensorBoard events and
+checkpoints in ``--out`` as for ``single_agent.py``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import evaluate_now, parse_config, print_config, train
+
+from marine_pz.rl.ppo import SHARED_PRESETS
+
+
+def main(argv: list[str] | None = None) -> Path:
+    cfg, preset = parse_config(SHARED_PRESETS, "fast", __doc__.splitlines()[0], argv)
+    if cfg.n_agents < 2:
+        raise SystemExit("shared_ppo.py trains several agents (--n-agents >= 2); use training/single_agent.py")
+    print_config(cfg, preset)
+    return train(cfg, evaluate=lambda ppo: evaluate_now(ppo, None, cfg.eval_episodes, compliance=True))
+
+
+if __name__ == "__main__":
+    main()
