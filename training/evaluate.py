@@ -157,6 +157,9 @@ def print_table(results: list[dict], title: str) -> None:
     for name in ("head_on", "give_way", "overtaking", "stand_on"):
         cells = [f"{_cell(r['compliance_by_class'][name]).strip()} ({r['encounters'][name]})" for r in results]
         print(f"{'  ' + name + ' % (encounters)':<28}" + "".join(f"{c:>14}" for c in cells))
+    risk = [f"{_cell(r['at_risk']['colreg_compliance']).strip()} ({r['at_risk']['encounters']['total']})"
+            for r in results]  # fmt: skip
+    print(f"{'  at risk % (encounters)':<28}" + "".join(f"{c:>14}" for c in risk))
     print(f"{'seconds':<28}" + "".join(_cell(r["seconds"]) for r in results))
 
 
@@ -171,6 +174,11 @@ def print_shared(row: dict, title: str) -> None:
         print(f"{label:<32}{_cell(row[key])}")
     for name in ("head_on", "give_way", "overtaking", "stand_on"):
         cell = f"{_cell(row['compliance_by_class'][name]).strip()} ({row['encounters'][name]})"
+        print(f"{'  ' + name + ' % (encounters)':<32}{cell:>14}")
+    risk = row["at_risk"]
+    print(f"{'COLREG compliance at risk %':<32}{_cell(risk['colreg_compliance'])}")
+    for name in ("head_on", "give_way", "overtaking", "stand_on"):
+        cell = f"{_cell(risk['compliance_by_class'][name]).strip()} ({risk['encounters'][name]})"
         print(f"{'  ' + name + ' % (encounters)':<32}{cell:>14}")
     print(f"{'seconds':<32}{_cell(row['seconds'])}")
 

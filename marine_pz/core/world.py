@@ -243,12 +243,16 @@ class World:
     def _new_mover_goals(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Goals for policy movers at ``x, y`` (B, P): spawn points, redrawn while within 3 goal radii."""
         gx, gy = self._uniform_xy(x.shape)
-        near = (gx - x) ** 2 + (gy - y) ** 2 <= (3.0 * self.config.world.goal_radius) ** 2
-        while near.any():
+        far2 = (3.0 * self.config.world.goal_radius) ** 2
+        near = (gx - x) ** 2 + (gy - y) ** 2 <= far2
+        for _ in range(_MAX_SPAWN_TRIES):
+            if not near.any():
+                return gx, gy
             nx, ny = self._uniform_xy((int(near.sum()),))
             gx[near], gy[near] = nx, ny
-            near = (gx - x) ** 2 + (gy - y) ** 2 <= (3.0 * self.config.world.goal_radius) ** 2
-        return gx, gy
+            near = (gx - x) ** 2 + (gy - y) ** 2 <= far2
+        raise RuntimeError(f"could not draw a policy mover's goal 3 goal radii away in {_MAX_SPAWN_TRIES} tries: "
+                           "the arena is too small")  # fmt: skip
 
     def _spawn_conflicts(self, ax, ay, gx, gy, x, y, sx, sy, present) -> np.ndarray:
         """(B,) bool: some agent starts inside a hitbox or within its goal radius.

@@ -31,6 +31,12 @@ Definitions:
   changes sign (or becomes exactly 0); ``ly`` at the crossing is interpolated linearly in ``lx``. The
   crossing is *ahead* of the other ship when that ``ly > 0`` (in front of its bow), *astern* otherwise.
   ``crossed_ahead`` / ``crossed_astern``: some crossing of that kind in ``[start, end]``.
+- **Risk at the start.** ``dcpa_at_start``: the distance at the closest point of approach the two ships
+  would reach if both kept the course and speed they had at the start (straight lines; the classic DCPA).
+  An encounter is *at risk* when it is below ``ComplianceConfig.risk_distance`` (default: the safe
+  distance). The classes of SPEC §6 do not ask for a risk of collision (a reciprocal course anywhere in the
+  front half-plane is ``head_on``, even 100 m to starboard, where the ships pass starboard to starboard by
+  themselves), so :func:`summarize_compliance` also reports the figures restricted to encounters at risk.
 - **Heading change.** ``max |wrap180(ψ_own(t) − ψ_own(start))|`` over ``t ∈ [start, cpa]`` (deg).
 
 Verdicts, from the observer's point of view, with its class at the start:
@@ -81,11 +87,17 @@ class ComplianceConfig:
     """Smallest compliant CPA distance for give-way and overtaking (m); None: twice the hitbox radius."""
     stand_on_heading_change: float = 10.0
     """A stand-on ship kept its course when its heading changed by less than this before CPA (deg)."""
+    risk_distance: float | None = None
+    """An encounter is at risk when its straight-line DCPA at the start is below this (m); None: the safe
+    distance."""
 
     def __post_init__(self) -> None:
         value = self.safe_distance
         if value is not None and not _positive_number(value):
             raise ValueError(f"safe_distance must be a positive number or None, got {value!r}")
+        value = self.risk_distance
+        if value is not None and not _positive_number(value):
+            raise ValueError(f"risk_distance must be a positive number or None, got {value!r}")
         value = self.stand_on_heading_change
         if not (_positive_number(value) and value <= 180.0):
             raise ValueError(f"stand_on_heading_change must be a number in (0, 180], got {value!r}")
@@ -117,6 +129,10 @@ class Encounter:
     """Last step of the encounter."""
     start_distance: float
     """Distance at the start (m)."""
+    dcpa_at_start: float
+    """Closest distance the two would reach on the straight courses and speeds they had at the start (m)."""
+    at_risk: bool
+    """``dcpa_at_start`` below the risk distance."""
     cpa_distance: float
     """Distance at CPA (m)."""
     bearing_at_cpa: float
@@ -143,6 +159,7 @@ class _State:
     code: np.ndarray
     start: np.ndarray
     start_d: np.ndarray
+    dcpa: np.ndarray
     start_heading: np.ndarray
     min_d: np.ndarray
     min_t: np.ndarray
@@ -170,6 +187,8 @@ class _Step:
     ly: np.ndarray
     """Own ship in the other's ego frame: ahead of it (m)."""
     own_heading: np.ndarray
+    dcpa: np.ndarray
+    """Closest distance on straight courses from this step on (m)."""
 
 
 def _check_inputs(
@@ -200,9 +219,14 @@ def _check_inputs(
 
 def _geometry(state: np.ndarray, A: int) -> _Step:
     """The pair geometry of one ``(E, N, 4)`` step."""
-    x, y, heading = state[..., 0], state[..., 1], state[..., 2]
+    x, y, heading, speed = state[..., 0], state[..., 1], state[..., 2], state[..., 3]
     dx = x[:, None, :] - x[:, :A, None]  # other minus own, (E, A, N)
     dy = y[:, None, :] - y[:, :A, None]
+    rad = np.deg2rad(heading)
+    vx, vy = speed * np.sin(rad), speed * np.cos(rad)
+    dvx, dvy = vx[:, None, :] - vx[:, :A, None], vy[:, None, :] - vy[:, :A, None]
+    v2 = dvx * dvx + dvy * dvy
+    tcpa = np.maximum(0.0, -(dx * dvx + dy * dvy) / np.where(v2 > 0, v2, 1.0))
     own = np.deg2rad(heading[:, :A, None])
     ex = dx * np.cos(own) - dy * np.sin(own)
     ey = dx * np.sin(own) + dy * np.cos(own)
@@ -216,6 +240,7 @@ def _geometry(state: np.ndarray, A: int) -> _Step:
         lx=lx,
         ly=ly,
         own_heading=np.broadcast_to(heading[:, :A, None], dx.shape),
+        dcpa=np.hypot(dx + dvx * tcpa, dy + dvy * tcpa),
     )
 
 
@@ -240,7 +265,9 @@ def _verdict(code: int, side: str, ahead: bool, cpa: float, safe: float) -> bool
     return None
 
 
-def _close(s: _State, mask: np.ndarray, end: int, A: int, safe: float, turn_max: float, out: list[Encounter]) -> None:
+def _close(
+    s: _State, mask: np.ndarray, end: int, A: int, safe: float, turn_max: float, risk: float, out: list[Encounter]
+) -> None:
     """Turn the running encounters selected by ``mask`` into :class:`Encounter` records ending at ``end``."""
     for e, a, j in np.argwhere(mask):
         k = (e, a, j)
@@ -258,6 +285,8 @@ def _close(s: _State, mask: np.ndarray, end: int, A: int, safe: float, turn_max:
                 cpa_step=int(s.min_t[k]),
                 end_step=int(end),
                 start_distance=float(s.start_d[k]),
+                dcpa_at_start=float(s.dcpa[k]),
+                at_risk=bool(s.dcpa[k] < risk),
                 cpa_distance=cpa,
                 bearing_at_cpa=float(s.bearing[k]),
                 side_at_cpa=side,
@@ -295,6 +324,7 @@ def _begin(s: _State, new: np.ndarray, code: np.ndarray, g: _Step, t: int) -> No
     s.code = np.where(new, code, s.code)
     s.start = np.where(new, t, s.start)
     s.start_d = np.where(new, g.dist, s.start_d)
+    s.dcpa = np.where(new, g.dcpa, s.dcpa)
     s.start_heading = np.where(new, g.own_heading, s.start_heading)
     s.min_d = np.where(new, g.dist, s.min_d)
     s.min_t = np.where(new, t, s.min_t)
@@ -340,6 +370,7 @@ def judge_encounters(
         compliance = replace(compliance, safe_distance=safe_distance)
     safe = compliance.safe_distance
     safe = float(safe) if safe is not None else 2.0 * config.world.hitbox_radius
+    risk = float(compliance.risk_distance) if compliance.risk_distance is not None else safe
     traj, live, codes = _check_inputs(trajectories, alive, classes, n_agents)
     A = int(n_agents)
     E, N, _ = traj[0].shape
@@ -353,15 +384,15 @@ def judge_encounters(
         pair = present[:, :A, None] & present[:, None, :] & not_self
         moved = jumped[:, :A, None] | jumped[:, None, :]
         go = s.active & pair & ~moved
-        _close(s, s.active & ~go, t - 1, A, safe, compliance.stand_on_heading_change, out)
+        _close(s, s.active & ~go, t - 1, A, safe, compliance.stand_on_heading_change, risk, out)
         g = _geometry(traj[t], A)
         if prev is not None and go.any():
             _advance(s, go, g, prev, t)
-            _close(s, go & (g.dist > horizon), t, A, safe, compliance.stand_on_heading_change, out)
+            _close(s, go & (g.dist > horizon), t, A, safe, compliance.stand_on_heading_change, risk, out)
         new = ~s.active & pair & (codes[t] != NONE) & (g.dist <= horizon)
         _begin(s, new, codes[t], g, t)
         prev = g
-    _close(s, s.active, len(traj) - 1, A, safe, compliance.stand_on_heading_change, out)
+    _close(s, s.active, len(traj) - 1, A, safe, compliance.stand_on_heading_change, risk, out)
     return out
 
 
@@ -392,12 +423,18 @@ def summarize_compliance(encounters: list[Encounter]) -> dict[str, Any]:
     ``compliance_by_class`` gives the same per class, and for ``stand_on`` the percentage of stand-on
     encounters in which the own ship kept its course (not part of the overall figure). A class without
     encounters (or no judged encounter at all) gives None. ``encounters`` counts each class, and ``total``
-    counts all four.
+    counts all four. ``at_risk`` holds the same three entries for the encounters at risk only.
     """
-    by_class = {name: [e for e in encounters if e.colreg_class == name] for name in _REPORTED}
     unknown = {e.colreg_class for e in encounters} - set(_REPORTED)
     if unknown:
         raise ValueError(f"unknown encounter class(es) {sorted(unknown)}; expected one of {_REPORTED}")
+    summary = _rates(encounters)
+    summary["at_risk"] = _rates([e for e in encounters if e.at_risk])
+    return summary
+
+
+def _rates(encounters: list[Encounter]) -> dict[str, Any]:
+    by_class = {name: [e for e in encounters if e.colreg_class == name] for name in _REPORTED}
     judged = [e for name in DUTY_CLASSES for e in by_class[name]]
     rates = {name: _pct(sum(bool(e.compliant) for e in by_class[name]), len(by_class[name])) for name in DUTY_CLASSES}
     rates["stand_on"] = _pct(sum(e.kept_course for e in by_class["stand_on"]), len(by_class["stand_on"]))

@@ -16,7 +16,6 @@ bootstrap.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -68,7 +67,7 @@ class PPOConfig:
     learning_rate: float = 1e-3
     """Adam learning rate."""
     anneal_lr: bool = True
-    """Decay the learning rate linearly to 0 over total_steps."""
+    """Decay the learning rate linearly to 0 over total_steps (by agent-steps collected)."""
     adam_eps: float = 1e-5
     """Adam epsilon."""
     gamma: float = 0.99
@@ -148,10 +147,6 @@ class PPOConfig:
     def batch_size(self) -> int:
         """Samples per update."""
         return self.n_envs * self.n_agents * self.rollout_steps
-
-    @property
-    def num_updates(self) -> int:
-        return max(1, math.ceil(self.total_steps / self.batch_size))
 
 
 PRESETS: dict[str, PPOConfig] = {
@@ -334,7 +329,9 @@ class PPO:
         """One PPO update on the stored batch; returns the mean losses and diagnostics."""
         cfg = self.cfg
         if cfg.anneal_lr:
-            frac = 1.0 - self.counters.updates / cfg.num_updates
+            # By samples, not updates: with several agents per environment an update holds only the ships at
+            # sea, fewer than batch_size samples, so the number of updates of a run is not known in advance.
+            frac = max(0.0, 1.0 - self.counters.global_step / cfg.total_steps)
             for group in self.optimizer.param_groups:
                 group["lr"] = frac * cfg.learning_rate
         adv, ret = self.advantages()

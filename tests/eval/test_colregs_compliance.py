@@ -283,8 +283,10 @@ def test_input_validation():
 
 
 # ---------------------------------------------------------------- summary and config
-def enc(cls: str, compliant: bool | None, kept: bool = True) -> Encounter:
-    return Encounter(0, 0, 1, False, cls, 0, 5, 9, 100.0, 30.0, -90.0, "port", False, False, 0.0, kept, compliant)
+def enc(cls: str, compliant: bool | None, kept: bool = True, risk: bool = True) -> Encounter:
+    dcpa = 10.0 if risk else 60.0
+    return Encounter(0, 0, 1, False, cls, 0, 5, 9, 100.0, dcpa, risk, 30.0, -90.0, "port", False, False, 0.0, kept,
+                     compliant)  # fmt: skip
 
 
 def test_summarize_compliance_mixed():
@@ -306,6 +308,34 @@ def test_summarize_compliance_mixed():
         {"head_on": 50.0, "give_way": 100 * 2 / 3, "overtaking": 100.0, "stand_on": 25.0}
     )
     assert s["encounters"] == {"head_on": 2, "give_way": 3, "overtaking": 1, "stand_on": 4, "total": 10}
+    assert s["at_risk"] == {k: s[k] for k in ("colreg_compliance", "compliance_by_class", "encounters")}
+
+
+def test_summarize_compliance_at_risk_keeps_only_encounters_at_risk():
+    encounters = [enc("head_on", True), enc("head_on", False, risk=False), enc("give_way", False, risk=False),
+                  enc("overtaking", True, risk=False)]  # fmt: skip
+    s = summarize_compliance(encounters)
+    assert s["colreg_compliance"] == 50.0
+    assert s["at_risk"]["colreg_compliance"] == 100.0
+    assert s["at_risk"]["encounters"] == {"head_on": 1, "give_way": 0, "overtaking": 0, "stand_on": 0, "total": 1}
+    assert s["at_risk"]["compliance_by_class"]["give_way"] is None
+
+
+def test_dcpa_at_start_is_the_straight_line_closest_distance():
+    # Head-on, 100 m apart, the other ship 30 m to starboard: on straight lines they pass 30 m apart
+    # (starboard to starboard, a violation of the literal rule, but no risk of collision).
+    offset = only(judge([straight(175, 100, 0, 2.0), straight(205, 200, 180, 2.0)]), "head_on")
+    assert offset.dcpa_at_start == pytest.approx(30.0, abs=1e-6)
+    assert not offset.at_risk and offset.compliant is False
+    # Dead ahead on reciprocal courses: DCPA 0, at risk.
+    dead = only(judge([straight(175, 100, 0, 2.0), straight(175, 200, 180, 2.0)]), "head_on")
+    assert dead.dcpa_at_start == pytest.approx(0.0, abs=1e-6) and dead.at_risk
+    # Crossing at right angles, the other from starboard: own (0, 0) north at 2 m/s, other (60, 60) west at
+    # 2 m/s; relative position (60, 60), relative velocity (-2, -2): they would collide, DCPA 0.
+    cross = only(judge([straight(100, 100, 0, 2.0), straight(160, 160, 270, 2.0)]), "give_way")
+    assert cross.dcpa_at_start == pytest.approx(0.0, abs=1e-6)
+    assert judge([straight(175, 100, 0, 2.0), straight(205, 200, 180, 2.0)],
+                 compliance=ComplianceConfig(risk_distance=31.0))[0].at_risk  # fmt: skip
 
 
 def test_summarize_compliance_empty():
@@ -325,6 +355,8 @@ def test_summarize_compliance_empty():
         ({"stand_on_heading_change": 0}, "stand_on_heading_change"),
         ({"stand_on_heading_change": 200}, "stand_on_heading_change"),
         ({"stand_on_heading_change": "10"}, "stand_on_heading_change"),
+        ({"risk_distance": 0}, "risk_distance"),
+        ({"risk_distance": "26"}, "risk_distance"),
     ],
 )
 def test_compliance_config_validation(kwargs, field):

@@ -1,6 +1,7 @@
 """Parameter sharing and COLREG-aware traffic: shared rollouts, policy movers, their checkpoints."""
 
 import dataclasses
+import itertools
 import json
 
 import numpy as np
@@ -221,3 +222,29 @@ def test_old_world_state_without_mover_goals_still_loads():
     policy_world = World(EnvConfig.from_flat(n_movers=2, mover_behavior="policy"), 2)
     with pytest.raises(ValueError, match="mover_goal_x"):
         policy_world.set_state(state)
+
+
+def test_policy_mover_goals_in_an_arena_too_small_fail_clearly():
+    config = EnvConfig.from_flat(arena_size=60.0, n_movers=1, n_static=0, mover_behavior="policy")
+    with pytest.raises(RuntimeError, match="arena is too small"):
+        World(config, 1, rng=np.random.default_rng(0)).reset()
+
+
+def test_learning_rate_anneals_by_samples_to_zero_and_never_below():
+    # Fewer valid samples than rows per update (finished ships wait for their environment): the schedule
+    # must follow the agent-steps actually collected, ending at 0, never negative.
+    cfg = dataclasses.replace(TINY, total_steps=1500)
+    ppo = PPO(cfg)
+    rates = []
+    while ppo.counters.global_step < cfg.total_steps:
+        ppo.iteration()
+        rates.append(ppo.optimizer.param_groups[0]["lr"])
+    assert len(rates) > cfg.total_steps / (cfg.n_envs * cfg.n_agents * cfg.rollout_steps) + 1  # updates < batch
+    assert all(b <= a for a, b in itertools.pairwise(rates)) and rates[-1] == 0.0 and rates[0] > 0
+    np.testing.assert_allclose(rates[0], cfg.learning_rate * (1 - ppo_steps_after_first(cfg) / cfg.total_steps))
+
+
+def ppo_steps_after_first(cfg) -> int:
+    ppo = PPO(cfg)
+    ppo.collect()
+    return ppo.counters.global_step
