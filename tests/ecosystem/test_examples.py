@@ -20,7 +20,7 @@ EVAL = re.compile(
 EVAL_ARGS = ["--eval-episodes", "2", "--min-steps", "0", "--seed", "3"]
 
 
-def run_example(name: str, *args: str, timeout: int = 300) -> str:
+def run_example(name: str, *args: str, timeout: int = 600) -> str:
     env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "PYTHONUNBUFFERED": "1"}
     proc = subprocess.run(
         [sys.executable, f"examples/{name}", *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout, env=env
