@@ -430,39 +430,11 @@ class World:
         Returns:
             ``(E, A, C)`` float32 grids (all zero for finished agents).
         """
-        A = self.n_agents
-        cfg = self.config
-        moving = self._moving
-        moving[:, :A] = self.alive
-        # Each agent's targets: every moving ship but itself, (E, A, N-1).
-        rows, others = self._rows, self._others
-        tx, ty = self.x[:, others], self.y[:, others]
-        heading, speed = self.heading[:, others], self.speed[:, others]
-        visible = moving[:, others] & self.alive[..., None]
-        dx, dy = tx - self.x[:, :A, None], ty - self.y[:, :A, None]
-        codes = colregs.classify_batch(
-            dx, dy, self.heading[:, :A, None], self.speed[:, :A, None], heading, speed, cfg.colreg, cfg.grid.horizon
-        )
-        codes = np.where(visible, codes, colregs.NONE).astype(np.int8)
+        A, rows, others = self.n_agents, self._rows, self._others
+        grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, self.alive)
         self.classes[:, rows, others] = codes
-        self.in_horizon[:, rows, others] = visible & (dx * dx + dy * dy <= cfg.grid.horizon**2)
-        return build_grids(
-            self.layout,
-            own_x=self.x[:, :A],
-            own_y=self.y[:, :A],
-            own_heading=self.heading[:, :A],
-            goal_x=self.goal_x,
-            goal_y=self.goal_y,
-            static_x=self.static_x,
-            static_y=self.static_y,
-            ship_x=tx,
-            ship_y=ty,
-            ship_heading=heading,
-            ship_speed=speed,
-            ship_visible=visible,
-            ship_class=codes,
-            observer_active=self.alive,
-        )
+        self.in_horizon[:, rows, others] = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
+        return grids
 
     def observe_movers(self) -> np.ndarray:
         """The collision grid of every ``policy`` mover, as an agent would see it (goal, walls, obstacles,
@@ -471,25 +443,36 @@ class World:
         Returns:
             ``(E, P)`` float32 grids, P the number of policy movers (mover order).
         """
-        cfg, cols, others = self.config, self._policy_cols, self._mover_others
+        active = np.ones((self.n_envs, self.n_policy_movers), dtype=bool)  # a mover never leaves the world
+        return self._grids_of(self._policy_cols, self._mover_others, self.mover_goal_x, self.mover_goal_y, active)[0]
+
+    def _grids_of(self, cols, others: np.ndarray, goal_x: np.ndarray, goal_y: np.ndarray, active: np.ndarray):
+        """Grids of the observers at moving-ship indices ``cols`` (a slice or an index array), each seeing the
+        moving ships ``others[i]`` (every moving ship but itself) still in the world.
+
+        Returns:
+            ``(grids, codes, visible, dx, dy)``: the ``(E, O, C)`` grids, and per (observer, target) pair the
+            COLREG code (NONE where not visible), the visibility and the world-frame offset of the target.
+        """
+        cfg = self.config
         moving = self._moving
         moving[:, : self.n_agents] = self.alive
         tx, ty = self.x[:, others], self.y[:, others]
         heading, speed = self.heading[:, others], self.speed[:, others]
-        visible = moving[:, others]
+        visible = moving[:, others] & active[..., None]
         own_x, own_y, own_heading = self.x[:, cols], self.y[:, cols], self.heading[:, cols]
+        dx, dy = tx - own_x[..., None], ty - own_y[..., None]
         codes = colregs.classify_batch(
-            tx - own_x[..., None], ty - own_y[..., None], own_heading[..., None], self.speed[:, cols, None],
-            heading, speed, cfg.colreg, cfg.grid.horizon,
-        )  # fmt: skip
+            dx, dy, own_heading[..., None], self.speed[:, cols, None], heading, speed, cfg.colreg, cfg.grid.horizon
+        )
         codes = np.where(visible, codes, colregs.NONE).astype(np.int8)
-        return build_grids(
+        grids = build_grids(
             self.layout,
             own_x=own_x,
             own_y=own_y,
             own_heading=own_heading,
-            goal_x=self.mover_goal_x,
-            goal_y=self.mover_goal_y,
+            goal_x=goal_x,
+            goal_y=goal_y,
             static_x=self.static_x,
             static_y=self.static_y,
             ship_x=tx,
@@ -498,8 +481,9 @@ class World:
             ship_speed=speed,
             ship_visible=visible,
             ship_class=codes,
-            observer_active=np.ones(own_x.shape, dtype=bool),
+            observer_active=active,
         )
+        return grids, codes, visible, dx, dy
 
     @property
     def ship_names(self) -> tuple[str, ...]:
