@@ -26,7 +26,7 @@ EVAL_SEED = 2023
 
 CSV_FIELDS = [
     "update", "global_step", "episodes", "wall_time_s", "steps_per_s",
-    "goal_rate", "ship_rate", "static_rate", "wall_rate", "timeout_rate", "episode_length",
+    "goal_rate", "ship_rate", "static_rate", "wall_rate", "timeout_rate", "episode_length", "colreg_violations",
     "policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "explained_variance", "learning_rate",
     "eval_accuracy", "eval_ship_collision", "eval_static_collision", "eval_wall_collision", "eval_timeout",
     "eval_mean_steps", "eval_colreg_compliance",

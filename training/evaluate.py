@@ -48,22 +48,35 @@ SHARED_KEYS = ("accuracy", "ship_ship_collision", "static_collision", "wall_coll
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--mode", choices=["single", "shared"], default="single",
-                   help="single: the paper's learner among movers, per density; shared: every agent a learner")
+    p.add_argument(
+        "--mode",
+        choices=["single", "shared"],
+        default="single",
+        help="single: the paper's learner among movers, per density; shared: every agent a learner",
+    )
     p.add_argument("--checkpoint", help="a checkpoint of training/single_agent.py or shared_ppo.py")
-    p.add_argument("--policy", choices=["checkpoint", "random", "goal_seeker"], default="checkpoint",
-                   help="evaluate the checkpoint (default) or a baseline")
+    p.add_argument(
+        "--policy",
+        choices=["checkpoint", "random", "goal_seeker"],
+        default="checkpoint",
+        help="evaluate the checkpoint (default) or a baseline",
+    )
     p.add_argument("--density", type=int, nargs="+", default=[3], help="single mode: densities k (k static + k movers)")
     p.add_argument("--n-agents", type=int, default=4, help="shared mode: agents per environment")
     p.add_argument("--n-static", type=int, default=3, help="shared mode: static obstacles per environment")
     p.add_argument("--n-movers", type=int, default=0, help="shared mode: movers per environment")
-    p.add_argument("--mover-policy", help="a checkpoint that steers the movers (COLREG-aware traffic) instead of "
-                   "random movers")
+    p.add_argument(
+        "--mover-policy", help="a checkpoint that steers the movers (COLREG-aware traffic) instead of random movers"
+    )
     p.add_argument("--episodes", type=int, default=500, help="episodes (per density in single mode)")
     p.add_argument("--seed", type=int, default=EVAL_SEED, help="evaluation seed")
     p.add_argument("--min-steps", type=int, default=20, help="episodes shorter than this are excluded")
-    p.add_argument("--colregs", action=argparse.BooleanOptionalAction, default=None,
-                   help="COLREG encoding of the grid (default: as the checkpoint was trained; on for baselines)")
+    p.add_argument(
+        "--colregs",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="COLREG encoding of the grid (default: as the checkpoint was trained; on for baselines)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON line last")
     return p  # fmt: skip
 

@@ -251,14 +251,20 @@ class EpisodeConfig:
     """Reward for a wall, static-obstacle or ship collision."""
     timeout_reward: float = 0.0
     """Reward at truncation."""
+    colreg_penalty: float = 0.0
+    """COLREG reward shaping (beyond the paper, which has none): an agent receives ``-colreg_penalty`` for each
+    of its encounters (head-on, give-way, overtaking) judged non-compliant, at the step the encounter ends,
+    by the judge of the COLREG compliance evaluation (safe distance twice the hitbox radius). 0: no shaping."""
 
     def __post_init__(self) -> None:
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
             raise ValueError(f"max_steps must be a positive integer, got {self.max_steps!r}")
-        for name in ("goal_reward", "collision_reward", "timeout_reward"):
+        for name in ("goal_reward", "collision_reward", "timeout_reward", "colreg_penalty"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)):
                 raise ValueError(f"{name} must be a finite number, got {value!r}")
+        if self.colreg_penalty < 0:
+            raise ValueError(f"colreg_penalty must be >= 0 (it is subtracted), got {self.colreg_penalty!r}")
 
 
 _SECTIONS: dict[str, type] = {

@@ -25,6 +25,7 @@ import numpy as np
 from marine_pz.core import colregs
 from marine_pz.core.config import MOVER_BEHAVIORS, EnvConfig
 from marine_pz.core.dynamics import advance_position, apply_actions, nomoto_step
+from marine_pz.core.encounters import VIOLATION, EncounterTracker
 from marine_pz.core.grid import GridLayout, build_grids
 from marine_pz.core.scenario import Scenario
 
@@ -54,6 +55,9 @@ class StepResult:
     """int32, each agent's episode length at this step (before any auto-reset)."""
     env_done: np.ndarray
     """(E,) bool, no agent of the environment is left (before any auto-reset)."""
+    colreg_violations: np.ndarray | None = None
+    """int32, each agent's encounters judged non-compliant that ended this step (already in ``reward``);
+    None when the config has no COLREG penalty."""
 
 
 class World:
@@ -140,6 +144,14 @@ class World:
         reward_of[[WALL, STATIC, SHIP]] = ep.collision_reward
         reward_of[GOAL], reward_of[TIMEOUT] = ep.goal_reward, ep.timeout_reward
         self._reward_of = reward_of
+        # The COLREG reward shaping judges every (agent, moving ship) encounter as it ends.
+        self.encounters = (
+            EncounterTracker(
+                E, A, N, horizon=config.grid.horizon, jump=0.5 * w.arena_size, safe_distance=2.0 * w.hitbox_radius
+            )
+            if ep.colreg_penalty > 0
+            else None
+        )
 
     _STATE_FIELDS = (
         "x", "y", "heading", "speed", "rudder", "rate", "goal_x", "goal_y",
@@ -151,6 +163,8 @@ class World:
         """A copy of everything that evolves (ship arrays and the random generator), for checkpoints."""
         state = {name: getattr(self, name).copy() for name in self._STATE_FIELDS}
         state["rng"] = self.rng.bit_generator.state
+        if self.encounters is not None:
+            state.update({f"encounters_{k}": v for k, v in self.encounters.state_dict().items()})
         return state
 
     def set_state(self, state: dict) -> None:
@@ -166,6 +180,12 @@ class World:
                 raise ValueError(f"world state field {name!r} has shape {value.shape}, expected {current.shape}")
             setattr(self, name, value.astype(current.dtype, copy=True))
         self.rng.bit_generator.state = state["rng"]
+        if self.encounters is not None:
+            prefix = "encounters_"
+            running = {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
+            if not running:
+                raise ValueError("world state lacks the running COLREG encounters, which colreg_penalty needs")
+            self.encounters.load_state_dict(running)
 
     # ------------------------------------------------------------------ spawning
     def reset(self, env_mask: np.ndarray | None = None) -> None:
@@ -182,6 +202,12 @@ class World:
         self.steps[idx] = 0
         self.outcome[idx] = RUNNING
         self.episode[idx] += 1
+        if self.encounters is not None:
+            mask = np.zeros(self.n_envs, dtype=bool)
+            mask[idx] = True
+            codes = np.zeros_like(self.classes)
+            codes[:, self._rows, self._others] = self._pair_codes(slice(0, self.n_agents), self._others, self.alive)[0]
+            self.encounters.reset(mask, self._ship_states(), np.ones_like(self._moving), codes)
 
     def _place_scenario(self, idx: np.ndarray) -> None:
         sc = self.scenario
@@ -366,13 +392,18 @@ class World:
         ended = outcome != RUNNING
         self.outcome[ended] = outcome[ended]
         self.alive = alive & ~ended
+        reward, violations = self._reward_of[outcome], None
+        if self.encounters is not None:
+            violations = self._judge_encounters(alive, ended)
+            reward = reward - np.float32(self.config.episode.colreg_penalty) * violations
         result = StepResult(
-            reward=self._reward_of[outcome],
+            reward=reward,
             terminated=ended & (outcome != TIMEOUT),
             truncated=outcome == TIMEOUT,
             outcome=outcome,
             steps=self.steps.copy(),
             env_done=~self.alive.any(axis=1),
+            colreg_violations=violations,
         )
         if self.auto_reset == "env" and result.env_done.any():
             self.reset(result.env_done)
@@ -401,6 +432,34 @@ class World:
         if reached.any():
             gx, gy = self._new_mover_goals(x[reached][None], y[reached][None])
             self.mover_goal_x[reached], self.mover_goal_y[reached] = gx[0], gy[0]
+
+    def _judge_encounters(self, alive: np.ndarray, ended: np.ndarray) -> np.ndarray:
+        """Advance the encounters to the state after the move; ``(E, A)`` int32 count of each agent's
+        encounters judged non-compliant that ended in this step.
+
+        The judge sees the same steps as the evaluation's records: the initial state of every episode
+        (:meth:`reset`) and the state after every step, in which a ship that ends is present for the last
+        time (its encounters end here). A ship respawned by ``auto_reset="ship"`` starts its encounters from
+        the state after its first step.
+        """
+        A = self.n_agents
+        codes = np.zeros_like(self.classes)
+        codes[:, self._rows, self._others] = self._pair_codes(slice(0, A), self._others, self.alive)[0]
+        present = np.ones_like(self._moving)
+        present[:, :A] = alive
+        leaving = np.zeros_like(self._moving)
+        leaving[:, :A] = ended
+        closed = self.encounters.update(self._ship_states(), present, codes, leaving)
+        bad = closed.verdict == VIOLATION
+        return (
+            np.bincount(closed.env[bad] * A + closed.agent[bad], minlength=self.n_envs * A)
+            .reshape(self.n_envs, A)
+            .astype(np.int32)
+        )
+
+    def _ship_states(self) -> np.ndarray:
+        """``(E, N, 4)`` x, y, heading, speed of the moving ships (the evaluation's trajectory records)."""
+        return np.stack([self.x, self.y, self.heading, self.speed], axis=-1)
 
     def _check_outcomes(self, alive: np.ndarray) -> np.ndarray:
         """(E, A) int8 outcome of each live agent after the move, in SPEC §4's order (safety first)."""
@@ -454,36 +513,45 @@ class World:
             ``(grids, codes, visible, dx, dy)``: the ``(E, O, C)`` grids, and per (observer, target) pair the
             COLREG code (NONE where not visible), the visibility and the world-frame offset of the target.
         """
-        cfg = self.config
-        moving = self._moving
-        moving[:, : self.n_agents] = self.alive
-        tx, ty = self.x[:, others], self.y[:, others]
-        heading, speed = self.heading[:, others], self.speed[:, others]
-        visible = moving[:, others] & active[..., None]
-        own_x, own_y, own_heading = self.x[:, cols], self.y[:, cols], self.heading[:, cols]
-        dx, dy = tx - own_x[..., None], ty - own_y[..., None]
-        codes = colregs.classify_batch(
-            dx, dy, own_heading[..., None], self.speed[:, cols, None], heading, speed, cfg.colreg, cfg.grid.horizon
-        )
-        codes = np.where(visible, codes, colregs.NONE).astype(np.int8)
+        codes, visible, dx, dy = self._pair_codes(cols, others, active)
+        own_x, own_y = self.x[:, cols], self.y[:, cols]
         grids = build_grids(
             self.layout,
             own_x=own_x,
             own_y=own_y,
-            own_heading=own_heading,
+            own_heading=self.heading[:, cols],
             goal_x=goal_x,
             goal_y=goal_y,
             static_x=self.static_x,
             static_y=self.static_y,
-            ship_x=tx,
-            ship_y=ty,
-            ship_heading=heading,
-            ship_speed=speed,
+            ship_x=self.x[:, others],
+            ship_y=self.y[:, others],
+            ship_heading=self.heading[:, others],
+            ship_speed=self.speed[:, others],
             ship_visible=visible,
             ship_class=codes,
             observer_active=active,
         )
         return grids, codes, visible, dx, dy
+
+    def _pair_codes(self, cols, others: np.ndarray, active: np.ndarray):
+        """COLREG codes of the observers at ``cols`` towards the ships ``others`` (see :meth:`_grids_of`).
+
+        Returns:
+            ``(codes, visible, dx, dy)``: per (observer, target) pair the int8 code (NONE where not visible),
+            the visibility, and the world-frame offset of the target (m).
+        """
+        cfg = self.config
+        moving = self._moving
+        moving[:, : self.n_agents] = self.alive
+        heading, speed = self.heading[:, others], self.speed[:, others]
+        visible = moving[:, others] & active[..., None]
+        dx, dy = self.x[:, others] - self.x[:, cols, None], self.y[:, others] - self.y[:, cols, None]
+        codes = colregs.classify_batch(
+            dx, dy, self.heading[:, cols, None], self.speed[:, cols, None], heading, speed, cfg.colreg,
+            cfg.grid.horizon,
+        )  # fmt: skip
+        return np.where(visible, codes, colregs.NONE).astype(np.int8), visible, dx, dy
 
     @property
     def ship_names(self) -> tuple[str, ...]:

@@ -90,7 +90,10 @@ class MarineParallelEnv(ParallelEnv):
 
     ## Rewards
     Only at the end of an agent's episode: +5 at the goal, -1 for a wall, static-obstacle or ship collision,
-    0 at the timeout; 0 on every other step (no reward shaping, paper Eq. 4).
+    0 at the timeout; 0 on every other step (no reward shaping, paper Eq. 4). Optional COLREG shaping, off by
+    default: with ``colreg_penalty > 0`` an agent also receives ``-colreg_penalty`` at the step each of its
+    COLREG encounters (head-on, give-way, overtaking) ends judged non-compliant, by the judge of the COLREG
+    compliance evaluation (``marine_pz.eval.colregs_compliance``).
 
     ## Starting State
     Random worlds: starts and goals uniform in [20, size-20]², headings uniform, speeds uniform over
@@ -151,6 +154,7 @@ class MarineParallelEnv(ParallelEnv):
     | head_on_port_decay, head_on_starboard_decay, give_way_decay | 0.7, 1.0, 1.0 | | COLREG ray decays |
     | max_steps | 300 | steps | truncation |
     | goal_reward, collision_reward, timeout_reward | 5, -1, 0 | | rewards |
+    | colreg_penalty | 0 | | COLREG shaping (not in the paper): ``-colreg_penalty`` per encounter judged non-compliant |
 
     An unknown field raises ``TypeError`` naming it; an invalid value raises ``ValueError`` naming the field.
 

@@ -56,14 +56,15 @@ Verdicts, from the observer's point of view, with its class at the start:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from numbers import Real
 from typing import Any
 
 import numpy as np
 
-from marine_pz.core.colregs import CLASS_NAMES, GIVE_WAY, HEAD_ON, NONE, OVERTAKING, wrap180
+from marine_pz.core.colregs import CLASS_NAMES
 from marine_pz.core.config import EnvConfig
+from marine_pz.core.encounters import NOT_JUDGED, ClosedEncounters, EncounterTracker
 
 __all__ = [
     "DUTY_CLASSES",
@@ -151,46 +152,6 @@ class Encounter:
     """The verdict; None for ``stand_on`` (reported, not judged)."""
 
 
-@dataclass
-class _State:
-    """The running encounter of every (env, agent, ship) pair, ``(E, A, N)`` arrays."""
-
-    active: np.ndarray
-    code: np.ndarray
-    start: np.ndarray
-    start_d: np.ndarray
-    dcpa: np.ndarray
-    start_heading: np.ndarray
-    min_d: np.ndarray
-    min_t: np.ndarray
-    bearing: np.ndarray
-    turn_run: np.ndarray
-    turn_at_min: np.ndarray
-    ahead: np.ndarray
-    astern: np.ndarray
-
-    @classmethod
-    def empty(cls, shape: tuple[int, int, int]) -> _State:
-        kinds = {"active": bool, "code": np.int64, "start": np.int64, "min_t": np.int64, "ahead": bool, "astern": bool}
-        return cls(**{f.name: np.zeros(shape, kinds.get(f.name, np.float64)) for f in fields(cls)})
-
-
-@dataclass(frozen=True)
-class _Step:
-    """Pair geometry of one step, ``(E, A, N)`` arrays."""
-
-    dist: np.ndarray
-    bearing: np.ndarray
-    """Other ship's relative bearing from the own bow (deg)."""
-    lx: np.ndarray
-    """Own ship in the other's ego frame: to its starboard (m)."""
-    ly: np.ndarray
-    """Own ship in the other's ego frame: ahead of it (m)."""
-    own_heading: np.ndarray
-    dcpa: np.ndarray
-    """Closest distance on straight courses from this step on (m)."""
-
-
 def _check_inputs(
     trajectories: list[np.ndarray], alive: list[np.ndarray], classes: list[np.ndarray], n_agents: int
 ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
@@ -217,122 +178,36 @@ def _check_inputs(
     return traj, live, codes
 
 
-def _geometry(state: np.ndarray, A: int) -> _Step:
-    """The pair geometry of one ``(E, N, 4)`` step."""
-    x, y, heading, speed = state[..., 0], state[..., 1], state[..., 2], state[..., 3]
-    dx = x[:, None, :] - x[:, :A, None]  # other minus own, (E, A, N)
-    dy = y[:, None, :] - y[:, :A, None]
-    rad = np.deg2rad(heading)
-    vx, vy = speed * np.sin(rad), speed * np.cos(rad)
-    dvx, dvy = vx[:, None, :] - vx[:, :A, None], vy[:, None, :] - vy[:, :A, None]
-    v2 = dvx * dvx + dvy * dvy
-    tcpa = np.maximum(0.0, -(dx * dvx + dy * dvy) / np.where(v2 > 0, v2, 1.0))
-    own = np.deg2rad(heading[:, :A, None])
-    ex = dx * np.cos(own) - dy * np.sin(own)
-    ey = dx * np.sin(own) + dy * np.cos(own)
-    other = np.deg2rad(heading[:, None, :])
-    # The own ship relative to the other, in the other's ego frame.
-    lx = -dx * np.cos(other) + dy * np.sin(other)
-    ly = -dx * np.sin(other) - dy * np.cos(other)
-    return _Step(
-        dist=np.hypot(dx, dy),
-        bearing=np.degrees(np.arctan2(ex, ey)),
-        lx=lx,
-        ly=ly,
-        own_heading=np.broadcast_to(heading[:, :A, None], dx.shape),
-        dcpa=np.hypot(dx + dvx * tcpa, dy + dvy * tcpa),
-    )
-
-
-def _present(t: int, traj: list[np.ndarray], live: list[np.ndarray], A: int, jump: float) -> tuple[np.ndarray, ...]:
-    """``(E, N)`` present ships at step ``t`` and ``(E, N)`` ships that jumped (wrapped) into step ``t``."""
-    E, N, _ = traj[t].shape
-    present = np.ones((E, N), dtype=bool)
-    present[:, :A] = live[t] | (live[t - 1] if t > 0 else False)
-    if t == 0:
-        return present, np.zeros((E, N), dtype=bool)
-    step = traj[t][..., :2] - traj[t - 1][..., :2]
-    return present, np.hypot(step[..., 0], step[..., 1]) > jump
-
-
-def _verdict(code: int, side: str, ahead: bool, cpa: float, safe: float) -> bool | None:
-    if code == HEAD_ON:
-        return side == "port"
-    if code == GIVE_WAY:
-        return (not ahead) and cpa >= safe
-    if code == OVERTAKING:
-        return cpa >= safe
-    return None
-
-
-def _close(
-    s: _State, mask: np.ndarray, end: int, A: int, safe: float, turn_max: float, risk: float, out: list[Encounter]
-) -> None:
-    """Turn the running encounters selected by ``mask`` into :class:`Encounter` records ending at ``end``."""
-    for e, a, j in np.argwhere(mask):
-        k = (e, a, j)
-        code = int(s.code[k])
-        side = "port" if s.bearing[k] < 0 else "starboard"
-        cpa, ahead, turn = float(s.min_d[k]), bool(s.ahead[k]), float(s.turn_at_min[k])
+def _encounters(closed: ClosedEncounters, A: int, turn_max: float, risk: float) -> list[Encounter]:
+    """:class:`Encounter` records of the tracker's closed encounters."""
+    out = []
+    for k in range(len(closed)):
+        bearing, verdict = float(closed.bearing_at_cpa[k]), int(closed.verdict[k])
+        turn, dcpa, j = float(closed.heading_change[k]), float(closed.dcpa_at_start[k]), int(closed.other[k])
         out.append(
             Encounter(
-                env=int(e),
-                agent=int(a),
-                other=int(j),
-                other_is_agent=bool(j < A),
-                colreg_class=str(CLASS_NAMES[code]),
-                start_step=int(s.start[k]),
-                cpa_step=int(s.min_t[k]),
-                end_step=int(end),
-                start_distance=float(s.start_d[k]),
-                dcpa_at_start=float(s.dcpa[k]),
-                at_risk=bool(s.dcpa[k] < risk),
-                cpa_distance=cpa,
-                bearing_at_cpa=float(s.bearing[k]),
-                side_at_cpa=side,
-                crossed_ahead=ahead,
-                crossed_astern=bool(s.astern[k]),
+                env=int(closed.env[k]),
+                agent=int(closed.agent[k]),
+                other=j,
+                other_is_agent=j < A,
+                colreg_class=str(CLASS_NAMES[int(closed.code[k])]),
+                start_step=int(closed.start_step[k]),
+                cpa_step=int(closed.cpa_step[k]),
+                end_step=int(closed.end_step[k]),
+                start_distance=float(closed.start_distance[k]),
+                dcpa_at_start=dcpa,
+                at_risk=dcpa < risk,
+                cpa_distance=float(closed.cpa_distance[k]),
+                bearing_at_cpa=bearing,
+                side_at_cpa="port" if bearing < 0 else "starboard",
+                crossed_ahead=bool(closed.crossed_ahead[k]),
+                crossed_astern=bool(closed.crossed_astern[k]),
                 heading_change=turn,
                 kept_course=turn < turn_max,
-                compliant=_verdict(code, side, ahead, cpa, safe),
+                compliant=None if verdict == NOT_JUDGED else bool(verdict),
             )
         )
-    s.active &= ~mask
-
-
-def _advance(s: _State, go: np.ndarray, g: _Step, prev: _Step, t: int) -> None:
-    """Update the running encounters ``go`` (present at ``t - 1`` and ``t``) with step ``t``."""
-    # Crossings of the other's course line between t - 1 and t.
-    p, c = prev.lx, g.lx
-    crossed = go & ((p * c < 0) | ((c == 0) & (p != 0)))
-    denom = np.where(crossed, p - c, 1.0)
-    ly = prev.ly + (p / denom) * (g.ly - prev.ly)
-    s.ahead |= crossed & (ly > 0)
-    s.astern |= crossed & (ly <= 0)
-    turn = np.abs(wrap180(g.own_heading - s.start_heading))
-    s.turn_run = np.where(go, np.maximum(s.turn_run, turn), s.turn_run)
-    closer = go & (g.dist < s.min_d)
-    s.min_d = np.where(closer, g.dist, s.min_d)
-    s.min_t = np.where(closer, t, s.min_t)
-    s.bearing = np.where(closer, g.bearing, s.bearing)
-    s.turn_at_min = np.where(closer, s.turn_run, s.turn_at_min)
-
-
-def _begin(s: _State, new: np.ndarray, code: np.ndarray, g: _Step, t: int) -> None:
-    """Start encounters for the pairs ``new`` at step ``t``."""
-    s.active |= new
-    s.code = np.where(new, code, s.code)
-    s.start = np.where(new, t, s.start)
-    s.start_d = np.where(new, g.dist, s.start_d)
-    s.dcpa = np.where(new, g.dcpa, s.dcpa)
-    s.start_heading = np.where(new, g.own_heading, s.start_heading)
-    s.min_d = np.where(new, g.dist, s.min_d)
-    s.min_t = np.where(new, t, s.min_t)
-    s.bearing = np.where(new, g.bearing, s.bearing)
-    for arr in (s.turn_run, s.turn_at_min):
-        arr[new] = 0.0
-    for arr in (s.ahead, s.astern):
-        arr[new] = False
+    return out
 
 
 def judge_encounters(
@@ -374,26 +249,19 @@ def judge_encounters(
     traj, live, codes = _check_inputs(trajectories, alive, classes, n_agents)
     A = int(n_agents)
     E, N, _ = traj[0].shape
-    horizon, jump = config.grid.horizon, 0.5 * config.world.arena_size
-    not_self = ~np.eye(A, N, dtype=bool)
-    s = _State.empty((E, A, N))
-    out: list[Encounter] = []
-    prev: _Step | None = None
+    tracker = EncounterTracker(
+        E, A, N, horizon=config.grid.horizon, jump=0.5 * config.world.arena_size, safe_distance=safe
+    )
+    present = np.ones((len(traj) + 1, E, N), dtype=bool)  # a mover is always present
+    present[-1] = False  # the records end: every encounter still running ends at the last step
     for t in range(len(traj)):
-        present, jumped = _present(t, traj, live, A, jump)
-        pair = present[:, :A, None] & present[:, None, :] & not_self
-        moved = jumped[:, :A, None] | jumped[:, None, :]
-        go = s.active & pair & ~moved
-        _close(s, s.active & ~go, t - 1, A, safe, compliance.stand_on_heading_change, risk, out)
-        g = _geometry(traj[t], A)
-        if prev is not None and go.any():
-            _advance(s, go, g, prev, t)
-            _close(s, go & (g.dist > horizon), t, A, safe, compliance.stand_on_heading_change, risk, out)
-        new = ~s.active & pair & (codes[t] != NONE) & (g.dist <= horizon)
-        _begin(s, new, codes[t], g, t)
-        prev = g
-    _close(s, s.active, len(traj) - 1, A, safe, compliance.stand_on_heading_change, risk, out)
-    return out
+        # An agent is present at the step its episode ends (the position where it ended counts).
+        present[t, :, :A] = live[t] | (live[t - 1] if t > 0 else False)
+    closed = [
+        tracker.update(traj[t], present[t], codes[t], leaving=present[t] & ~present[t + 1]) for t in range(len(traj))
+    ]
+    out = _encounters(ClosedEncounters.concatenate(closed), A, compliance.stand_on_heading_change, risk)
+    return sorted(out, key=lambda e: (e.end_step, e.env, e.agent, e.other))
 
 
 def judge_records(

@@ -54,6 +54,9 @@ class PPOConfig:
     done) or "ship" (respawn each finished ship at once)."""
     mover_policy: str | None = None
     """Checkpoint driving the movers (COLREG-aware traffic); None: random movers."""
+    colreg_penalty: float = 0.0
+    """COLREG reward shaping: reward -colreg_penalty for each encounter judged non-compliant (the
+    evaluation's judge); 0: the paper's reward, no shaping."""
 
     # --- rollouts
     n_envs: int = 256
@@ -106,6 +109,9 @@ class PPOConfig:
     """Output folder: CSV log, TensorBoard events, checkpoints."""
     resume: str | None = None
     """Checkpoint to resume from (exactly: model, optimiser, RNGs, world and counters)."""
+    init_from: str | None = None
+    """Start a new run from this checkpoint's network weights (fine-tuning: a fresh optimiser, worlds and
+    counters, so total_steps is the fine-tuning budget); the network sizes must match."""
     checkpoint_every_s: float = 180.0
     """Wall-clock seconds between checkpoints (also written at the end and on Ctrl-C)."""
     eval_every_s: float = 180.0
@@ -216,6 +222,7 @@ def env_config_of(cfg: PPOConfig, density: int | None = None) -> EnvConfig:
         "n_movers": k if cfg.n_movers is None or density is not None else cfg.n_movers,
         "n_static": k if cfg.n_static is None or density is not None else cfg.n_static,
         "colregs": cfg.colregs,
+        "colreg_penalty": cfg.colreg_penalty,
     }
     if cfg.mover_policy is not None:
         fields["mover_behavior"] = "policy"
@@ -259,6 +266,8 @@ class PPO:
         self.rows = cfg.n_envs * cfg.n_agents
         torch.manual_seed(cfg.seed)
         self.model = ActorCritic(self.obs_dim * cfg.frame_stack, N_ACTIONS, cfg.hidden, cfg.activation)
+        if cfg.init_from is not None and cfg.resume is None:  # a resumed run restores its own weights
+            self._load_weights(cfg.init_from)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.learning_rate, eps=cfg.adam_eps)
         self.generator = torch.Generator().manual_seed(cfg.seed)
         self.stack = FrameStack(self.rows, self.obs_dim, cfg.frame_stack)
@@ -276,6 +285,20 @@ class PPO:
             self.movers.reset(self.world)
         self.next_obs = torch.from_numpy(self.stack.push(self.world.observe().reshape(R, -1)).copy())
         self.recent: list[tuple[int, int]] = []  # (outcome code, length) of episodes since the last log
+        self.recent_violations = 0  # COLREG violations penalised since the last log
+
+    def _load_weights(self, path: str) -> None:
+        """The network weights of checkpoint ``path`` (for ``init_from``)."""
+        from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
+
+        state = load_checkpoint(path)
+        spec = state["policy"]
+        mine = {"obs_dim": self.obs_dim, "frame_stack": self.cfg.frame_stack, "hidden": list(self.cfg.hidden),
+                "activation": self.cfg.activation, "n_actions": N_ACTIONS}  # fmt: skip
+        differ = {k: (spec.get(k), v) for k, v in mine.items() if spec.get(k) != v}
+        if differ:
+            raise CheckpointError(f"init_from {path}: its network differs from this run's (checkpoint, run): {differ}")
+        self.model.load_state_dict(state["model"])
 
     # ------------------------------------------------------------------ rollouts
     def collect(self) -> None:
@@ -297,6 +320,8 @@ class PPO:
             ended = (result.terminated | result.truncated).reshape(R)
             self.rewards[t] = torch.from_numpy(result.reward.reshape(R))
             self.dones[t] = torch.from_numpy((ended | ~alive.numpy()).astype(np.float32))
+            if result.colreg_violations is not None:
+                self.recent_violations += int(result.colreg_violations.sum())
             if ended.any():
                 codes, lengths = result.outcome.reshape(R)[ended], result.steps.reshape(R)[ended]
                 self.recent.extend(zip(codes.tolist(), lengths.tolist(), strict=True))
@@ -387,8 +412,11 @@ class PPO:
     def episode_stats(self) -> dict[str, float]:
         """Outcome rates (%) and mean length of the episodes finished since the last call."""
         recent, self.recent = self.recent, []
+        violations, self.recent_violations = self.recent_violations, 0
         n = len(recent)
         out: dict[str, float] = {"episodes_in_batch": float(n)}
+        shaped = self.cfg.colreg_penalty > 0 and n
+        out["colreg_violations"] = violations / n if shaped else float("nan")
         codes = np.array([c for c, _ in recent], dtype=int)
         for code, name in enumerate(OUTCOME_NAMES):
             if name is not None:

@@ -9,27 +9,13 @@ import cloudpickle
 import gymnasium
 import numpy as np
 import pytest
+from helpers import assert_same
 
 import marine_pz
 from marine_pz.core.config import EnvConfig
 
 ID = "marine_pz/SingleShip-v0"
 DUMPERS = {"pickle": (pickle.dumps, pickle.loads), "cloudpickle": (cloudpickle.dumps, pickle.loads)}
-
-
-def assert_same(a, b):
-    if isinstance(a, dict):
-        assert a.keys() == b.keys()
-        for k in a:
-            assert_same(a[k], b[k])
-    elif isinstance(a, (tuple, list)):
-        assert len(a) == len(b)
-        for x, y in zip(a, b, strict=True):
-            assert_same(x, y)
-    elif isinstance(a, np.ndarray):
-        np.testing.assert_array_equal(a, b)
-    else:
-        assert a == b
 
 
 def parallel_trace(env, steps: int, action_seed: int = 0) -> list:

@@ -6,6 +6,7 @@ import pickle
 
 import numpy as np
 import pytest
+from helpers import assert_same
 from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
 import marine_pz
@@ -48,21 +49,6 @@ def rollout(env, seed, steps=150, action_seed=0):
             continue
         trace.append(env.step({a: int(rng.integers(5)) for a in env.agents}))
     return trace
-
-
-def assert_same(a, b):
-    if isinstance(a, dict):
-        assert a.keys() == b.keys()
-        for k in a:
-            assert_same(a[k], b[k])
-    elif isinstance(a, (tuple, list)):
-        assert len(a) == len(b)
-        for x, y in zip(a, b, strict=False):
-            assert_same(x, y)
-    elif isinstance(a, np.ndarray):
-        np.testing.assert_array_equal(a, b)
-    else:
-        assert a == b
 
 
 def test_multi_step_determinism():

@@ -3,6 +3,7 @@
 import dataclasses
 import itertools
 import json
+import math
 
 import numpy as np
 import pytest
@@ -73,8 +74,13 @@ def test_mover_grid_is_the_grid_the_same_ship_sees_as_an_agent():
     base = {"x": 100, "y": 100, "heading": 30, "speed": 3}
     other = {"x": 150, "y": 160, "heading": 200, "speed": 2.5, "rudder": 5}
     statics = [{"role": "static", "x": 130, "y": 220}]
-    a = {"ships": [{"role": "agent", **base, "goal": [40, 300]},
-                   {"role": "mover", "behavior": "policy", **other, "goal": [300, 300]}, *statics]}
+    a = {
+        "ships": [
+            {"role": "agent", **base, "goal": [40, 300]},
+            {"role": "mover", "behavior": "policy", **other, "goal": [300, 300]},
+            *statics,
+        ]
+    }
     b = {"ships": [{"role": "agent", **other, "goal": [300, 300]},
                    {"role": "mover", "behavior": "constant", **base}, *statics]}  # fmt: skip
     grids = []
@@ -248,3 +254,37 @@ def ppo_steps_after_first(cfg) -> int:
     ppo = PPO(cfg)
     ppo.collect()
     return ppo.counters.global_step
+
+
+def test_shaped_training_resumes_exactly_and_logs_its_violations(tmp_path):
+    # The running COLREG encounters are part of the checkpoint: a resumed shaped run makes the same updates.
+    cfg = dataclasses.replace(TINY, colreg_penalty=0.5, n_envs=8)
+    assert env_config_of(cfg).episode.colreg_penalty == 0.5
+    straight = PPO(cfg)
+    stats = [straight.iteration() for _ in range(3)]
+    assert all(s["colreg_violations"] >= 0 for s in stats if s["episodes_in_batch"])
+    assert any(s["colreg_violations"] > 0 for s in stats)  # random ships break the rules
+    assert (straight.rewards.numpy() % 0.5 != 0).sum() == 0  # every reward a sum of -1, 5 and -0.5 terms
+    assert straight.world.encounters is not None
+    resumed = PPO(cfg)
+    resumed.iteration()
+    resumed.iteration()
+    path = save_checkpoint(resumed.state_dict(), tmp_path / "mid.pt")
+    resumed = PPO(cfg)
+    resumed.load_state_dict(torch.load(path, weights_only=True))
+    resumed.iteration()
+    torch.testing.assert_close(straight.rewards, resumed.rewards, rtol=0, atol=0)
+    for a, b in zip(straight.model.parameters(), resumed.model.parameters(), strict=True):
+        torch.testing.assert_close(a, b, rtol=0, atol=0)
+    plain = PPO(TINY).iteration()  # no shaping: nothing to count
+    assert plain["episodes_in_batch"] > 0 and math.isnan(plain["colreg_violations"])
+
+
+def test_init_from_starts_a_new_run_from_the_weights(checkpoint):
+    tuned = PPO(dataclasses.replace(TINY, init_from=str(checkpoint), colreg_penalty=0.5, seed=5))
+    saved = torch.load(checkpoint, weights_only=True)["model"]
+    for name, value in tuned.model.state_dict().items():
+        torch.testing.assert_close(value, saved[name], rtol=0, atol=0)
+    assert tuned.counters.global_step == 0 and not tuned.optimizer.state  # a fresh run and optimiser
+    with pytest.raises(ValueError, match=r"init_from .*hidden"):
+        PPO(dataclasses.replace(TINY, init_from=str(checkpoint), hidden=(32, 32)))

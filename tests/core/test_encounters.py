@@ -1,0 +1,117 @@
+"""The COLREG reward shaping (``colreg_penalty``): the world's online encounter judge against the evaluation's."""
+
+import numpy as np
+import pytest
+
+from marine_pz.core.config import EnvConfig
+from marine_pz.core.encounters import EncounterTracker
+from marine_pz.core.world import World
+from marine_pz.eval import GoalSeeker, RandomController
+from marine_pz.eval.colregs_compliance import judge_encounters
+
+FLEET = {"n_agents": 4, "n_movers": 2, "n_static": 2}
+
+
+def play(config: EnvConfig, n_envs: int, seed: int, controller) -> tuple[dict, np.ndarray, np.ndarray]:
+    """One episode per environment, recorded as the evaluation records it; the world's per-agent
+    violation counts and rewards summed over the episode."""
+    w = World(config, n_envs, rng=np.random.default_rng(seed))
+    w.reset()
+    grids = w.observe()
+    records = {"trajectories": [], "alive": [], "classes": []}
+    violations = np.zeros((n_envs, w.n_agents), int)
+    shaped = np.zeros((n_envs, w.n_agents))
+    while True:
+        records["trajectories"].append(np.stack([w.x, w.y, w.heading, w.speed], -1))
+        records["alive"].append(w.alive.copy())
+        records["classes"].append(w.classes.copy())
+        if not w.alive.any():
+            break
+        result = w.step(controller.actions(w, grids))
+        if config.episode.colreg_penalty > 0:
+            violations += result.colreg_violations
+            base = np.array([0.0, -1.0, -1.0, -1.0, 5.0, 0.0])[result.outcome]
+            shaped += result.reward - base
+        else:
+            assert result.colreg_violations is None
+        grids = w.observe()
+    return records, violations, shaped
+
+
+@pytest.mark.parametrize("controller", [GoalSeeker(), RandomController(3)], ids=["goal_seeker", "random"])
+def test_world_penalises_exactly_the_encounters_the_evaluation_judges_non_compliant(controller):
+    config = EnvConfig.from_flat(**FLEET, colreg_penalty=0.25)
+    records, violations, shaped = play(config, 48, 7, controller)
+    judged = judge_encounters(records["trajectories"], records["alive"], records["classes"], 4, config)
+    expected = np.zeros_like(violations)
+    for e in judged:
+        expected[e.env, e.agent] += e.compliant is False
+    assert expected.sum() > 10  # a real test: many violations in these episodes
+    np.testing.assert_array_equal(violations, expected)
+    np.testing.assert_allclose(shaped, -0.25 * expected, atol=1e-6)
+
+
+def test_the_penalty_leaves_the_episodes_unchanged():
+    plain, _, _ = play(EnvConfig.from_flat(**FLEET), 16, 2, GoalSeeker())
+    shaped, violations, _ = play(EnvConfig.from_flat(**FLEET, colreg_penalty=1.0), 16, 2, GoalSeeker())
+    assert violations.sum() > 0
+    for key in plain:
+        assert len(plain[key]) == len(shaped[key])
+        for a, b in zip(plain[key], shaped[key], strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_auto_reset_judges_each_episode_on_its_own():
+    # With auto_reset="env" the world restarts finished environments; the judge must not join the last
+    # step of one episode to the first of the next (a jump of every ship), nor lose the final encounters.
+    config = EnvConfig.from_flat(**FLEET, colreg_penalty=0.5)
+    w = World(config, 32, rng=np.random.default_rng(4), auto_reset="env")
+    w.reset()
+    seeker, total, restarts = GoalSeeker(), 0, 0
+    for _ in range(400):
+        w.observe()
+        result = w.step(seeker.actions(w, None))
+        total += int(result.colreg_violations.sum())
+        restarts += int(result.env_done.sum())
+        # A restarted environment only holds encounters begun at its initial state.
+        started = w.encounters.active[result.env_done]
+        assert (w.encounters.start[result.env_done][started] == w.encounters.t).all()
+    assert restarts > 20 and total > 0
+
+
+def test_the_running_encounters_are_part_of_the_world_state():
+    config = EnvConfig.from_flat(**FLEET, colreg_penalty=0.5)
+    a = World(config, 16, rng=np.random.default_rng(1), auto_reset="env")
+    a.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        a.observe()
+        a.step(rng.integers(0, 5, (16, 4)))
+    b = World(config, 16, rng=np.random.default_rng(99), auto_reset="env")
+    b.set_state(a.get_state())
+    count_a = count_b = 0
+    for _ in range(150):
+        actions = rng.integers(0, 5, (16, 4))
+        a.observe(), b.observe()
+        ra, rb = a.step(actions), b.step(actions)
+        np.testing.assert_array_equal(ra.reward, rb.reward)
+        count_a += ra.colreg_violations.sum()
+        count_b += rb.colreg_violations.sum()
+    assert count_a == count_b > 0
+    plain = {k: v for k, v in a.get_state().items() if not k.startswith("encounters_")}
+    with pytest.raises(ValueError, match="COLREG encounters"):
+        b.set_state(plain)
+
+
+@pytest.mark.parametrize("value", [-0.1, float("nan"), True, "1"])
+def test_colreg_penalty_must_be_a_non_negative_number(value):
+    with pytest.raises(ValueError, match="colreg_penalty"):
+        EnvConfig.from_flat(colreg_penalty=value)
+
+
+def test_tracker_state_shapes_are_checked():
+    t = EncounterTracker(2, 1, 3, horizon=120.0, jump=175.0, safe_distance=26.0)
+    state = t.state_dict()
+    state["min_d"] = np.zeros((2, 1, 4))
+    with pytest.raises(ValueError, match="min_d"):
+        t.load_state_dict(state)
