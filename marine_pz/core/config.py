@@ -253,8 +253,9 @@ class EpisodeConfig:
     """Reward at truncation."""
     colreg_penalty: float = 0.0
     """COLREG reward shaping (beyond the paper, which has none): an agent receives ``-colreg_penalty`` for each
-    of its encounters (head-on, give-way, overtaking) judged non-compliant, at the step the encounter ends,
-    by the judge of the COLREG compliance evaluation (safe distance twice the hitbox radius). 0: no shaping."""
+    of its encounters (head-on, give-way, overtaking) judged non-compliant by the judge of the COLREG
+    compliance evaluation (safe distance twice the hitbox radius), one step after the encounter's first
+    closest approach (:mod:`marine_pz.core.encounters`). 0: no shaping."""
 
     def __post_init__(self) -> None:
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:

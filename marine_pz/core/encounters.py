@@ -1,13 +1,16 @@
-"""COLREG encounters of every (agent, moving ship) pair, followed step by step and judged at their end.
+"""COLREG encounters of every (agent, moving ship) pair, followed step by step and judged.
 
 One implementation serves the COLREG compliance evaluation (:mod:`marine_pz.eval.colregs_compliance`, which
 documents the definitions: start, end, CPA, side at CPA, crossings of the other's track, risk at the start,
 heading change and the verdicts) and the optional COLREG reward of the world
-(``EpisodeConfig.colreg_penalty``), which penalises every encounter judged non-compliant.
+(``EpisodeConfig.colreg_penalty``), which penalises every encounter judged non-compliant. The evaluation
+judges an encounter at its end, at the closest approach of the whole encounter; the reward judges it as soon
+as its first closest approach is past (``verdict_at_cpa``), so that the penalty follows the manoeuvre it
+judges within a step instead of when the ships have separated beyond the horizon.
 
 :class:`EncounterTracker` holds the running encounter of every ``(env, agent, ship)`` pair as ``(E, A, N)``
 arrays; :meth:`EncounterTracker.update` takes one step of all environments at once and returns the
-encounters that ended in it as flat arrays (:class:`ClosedEncounters`).
+encounters judged in it as flat arrays (:class:`ClosedEncounters`).
 """
 
 from __future__ import annotations
@@ -57,8 +60,9 @@ class ClosedEncounters:
 
 
 _RUNNING = ("active", "code", "start", "start_d", "dcpa", "start_heading", "min_d", "min_t", "bearing", "turn_run",
-            "turn_at_min", "ahead", "astern", "prev_lx", "prev_ly", "prev_xy")  # fmt: skip
-_KINDS = {"active": bool, "code": np.int64, "start": np.int64, "min_t": np.int64, "ahead": bool, "astern": bool}
+            "turn_at_min", "ahead", "astern", "judged", "penalised", "prev_lx", "prev_ly", "prev_xy")  # fmt: skip
+_KINDS = {"active": bool, "code": np.int64, "start": np.int64, "min_t": np.int64, "ahead": bool, "astern": bool,
+          "judged": bool, "penalised": bool}  # fmt: skip
 
 
 class EncounterTracker:
@@ -69,13 +73,28 @@ class EncounterTracker:
         horizon: an encounter starts within and ends beyond this distance (m).
         jump: a ship that moves farther than this in one step has wrapped around the edge (m).
         safe_distance: smallest compliant CPA of give-way and overtaking encounters (m).
+        verdict_at_cpa: judge each encounter as soon as its first closest approach is past (the first step
+            at which the pair's distance exceeds its running minimum), or at its end if that comes first; a
+            give-way encounter judged compliant then is judged again, non-compliant, at the step its ship
+            crosses ahead of the stand-on ship after all. The encounter still runs to its end (no new one
+            starts for the pair before), and none is judged non-compliant twice. False (the evaluation):
+            judge each encounter once, at its end, with the CPA the closest approach of the whole encounter.
     """
 
     def __init__(
-        self, n_envs: int, n_agents: int, n_ships: int, *, horizon: float, jump: float, safe_distance: float
+        self,
+        n_envs: int,
+        n_agents: int,
+        n_ships: int,
+        *,
+        horizon: float,
+        jump: float,
+        safe_distance: float,
+        verdict_at_cpa: bool = False,
     ) -> None:
         self.shape = (E, A, N) = (int(n_envs), int(n_agents), int(n_ships))
         self.horizon, self.jump, self.safe = float(horizon), float(jump), float(safe_distance)
+        self.verdict_at_cpa = bool(verdict_at_cpa)
         self._not_self = ~np.eye(A, N, dtype=bool)
         self.t = 0
         for name in _RUNNING:
@@ -131,8 +150,9 @@ class EncounterTracker:
                 end here); None: none.
 
         Returns:
-            The encounters that ended in this step: those a wrap ended at the step before, those whose ships
-            separated beyond the horizon, and those of the leaving ships.
+            The encounters judged in this step: those a wrap ended at the step before, those whose ships
+            separated beyond the horizon, those of the leaving ships and, with ``verdict_at_cpa``, those
+            whose first closest approach was the step before or whose give-way ship crossed ahead after it.
         """
         t, A = self.t, self.shape[1]
         state = np.asarray(state, dtype=np.float64)
@@ -149,6 +169,10 @@ class EncounterTracker:
         g = _geometry(state, A)
         if go.any():
             self._advance(go, g, t)
+            if self.verdict_at_cpa:
+                closed.append(self._judge(go & ~self.judged & (g["dist"] > self.min_d), t))
+                late = go & self.judged & ~self.penalised & (self.code == GIVE_WAY) & self.ahead
+                closed.append(self._judge(late, t))
             closed.append(self._close(go & (g["dist"] > self.horizon), t))
         new = ~self.active & pair & (codes != NONE) & (g["dist"] <= self.horizon)
         self._begin(new, codes, g, t)
@@ -189,24 +213,32 @@ class EncounterTracker:
         self.bearing = np.where(new, g["bearing"], self.bearing)
         for arr in (self.turn_run, self.turn_at_min):
             arr[new] = 0.0
-        for arr in (self.ahead, self.astern):
+        for arr in (self.ahead, self.astern, self.judged, self.penalised):
             arr[new] = False
 
     def _close(self, mask: np.ndarray, end: int) -> ClosedEncounters:
-        """End the running encounters selected by ``mask`` at step ``end`` and judge them."""
+        """End the running encounters selected by ``mask`` at step ``end``; the verdicts of those not yet
+        judged."""
+        out = self._judge(mask & ~self.judged, end)
+        self.active &= ~mask
+        return out
+
+    def _judge(self, mask: np.ndarray, end: int) -> ClosedEncounters:
+        """The verdicts of the running encounters selected by ``mask``, as of step ``end``."""
         e, a, j = np.nonzero(mask)
         code, min_d, bearing, ahead = self.code[mask], self.min_d[mask], self.bearing[mask], self.ahead[mask]
         verdict = np.full(e.size, NOT_JUDGED, dtype=np.int8)
         verdict[code == HEAD_ON] = bearing[code == HEAD_ON] < 0  # port to port
         verdict[code == GIVE_WAY] = ~ahead[code == GIVE_WAY] & (min_d[code == GIVE_WAY] >= self.safe)
         verdict[code == OVERTAKING] = min_d[code == OVERTAKING] >= self.safe
+        self.judged |= mask
+        self.penalised[mask] |= verdict == VIOLATION
         out = ClosedEncounters(
             env=e, agent=a, other=j, code=code, start_step=self.start[mask], cpa_step=self.min_t[mask],
             end_step=np.full(e.size, end, dtype=np.int64), start_distance=self.start_d[mask],
             dcpa_at_start=self.dcpa[mask], cpa_distance=min_d, bearing_at_cpa=bearing, crossed_ahead=ahead,
             crossed_astern=self.astern[mask], heading_change=self.turn_at_min[mask], verdict=verdict,
         )  # fmt: skip
-        self.active &= ~mask
         return out
 
 

@@ -56,8 +56,8 @@ class StepResult:
     env_done: np.ndarray
     """(E,) bool, no agent of the environment is left (before any auto-reset)."""
     colreg_violations: np.ndarray | None = None
-    """int32, each agent's encounters judged non-compliant that ended this step (already in ``reward``);
-    None when the config has no COLREG penalty."""
+    """int32, each agent's encounters judged non-compliant in this step (already in ``reward``); None when the
+    config has no COLREG penalty."""
 
 
 class World:
@@ -147,7 +147,13 @@ class World:
         # The COLREG reward shaping judges every (agent, moving ship) encounter as it ends.
         self.encounters = (
             EncounterTracker(
-                E, A, N, horizon=config.grid.horizon, jump=0.5 * w.arena_size, safe_distance=2.0 * w.hitbox_radius
+                E,
+                A,
+                N,
+                horizon=config.grid.horizon,
+                jump=0.5 * w.arena_size,
+                safe_distance=2.0 * w.hitbox_radius,
+                verdict_at_cpa=True,
             )
             if ep.colreg_penalty > 0
             else None
@@ -435,7 +441,8 @@ class World:
 
     def _judge_encounters(self, alive: np.ndarray, ended: np.ndarray) -> np.ndarray:
         """Advance the encounters to the state after the move; ``(E, A)`` int32 count of each agent's
-        encounters judged non-compliant that ended in this step.
+        encounters judged non-compliant in this step (at their first closest approach, see
+        :class:`~marine_pz.core.encounters.EncounterTracker`).
 
         The judge sees the same steps as the evaluation's records: the initial state of every episode
         (:meth:`reset`) and the state after every step, in which a ship that ends is present for the last

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.encounters import EncounterTracker
+from marine_pz.core.encounters import NOT_JUDGED, VIOLATION, ClosedEncounters, EncounterTracker
 from marine_pz.core.world import World
 from marine_pz.eval import GoalSeeker, RandomController
 from marine_pz.eval.colregs_compliance import judge_encounters
@@ -38,17 +38,60 @@ def play(config: EnvConfig, n_envs: int, seed: int, controller) -> tuple[dict, n
     return records, violations, shaped
 
 
+def track(records: dict, n_agents: int, config: EnvConfig, verdict_at_cpa: bool):
+    """Drive a tracker over recorded episodes as the evaluation does; every verdict it returns."""
+    traj, live = records["trajectories"], records["alive"]
+    E, N, _ = traj[0].shape
+    tracker = EncounterTracker(E, n_agents, N, horizon=120.0, jump=175.0, safe_distance=26.0,
+                               verdict_at_cpa=verdict_at_cpa)  # fmt: skip
+    present = np.ones((len(traj) + 1, E, N), dtype=bool)
+    present[-1] = False
+    for t in range(len(traj)):
+        present[t, :, :n_agents] = live[t] | (live[t - 1] if t > 0 else False)
+    return ClosedEncounters.concatenate(
+        [tracker.update(traj[t], present[t], records["classes"][t], present[t] & ~present[t + 1])
+         for t in range(len(traj))]
+    )  # fmt: skip
+
+
 @pytest.mark.parametrize("controller", [GoalSeeker(), RandomController(3)], ids=["goal_seeker", "random"])
-def test_world_penalises_exactly_the_encounters_the_evaluation_judges_non_compliant(controller):
+def test_world_penalises_exactly_the_encounters_judged_non_compliant(controller):
     config = EnvConfig.from_flat(**FLEET, colreg_penalty=0.25)
     records, violations, shaped = play(config, 48, 7, controller)
-    judged = judge_encounters(records["trajectories"], records["alive"], records["classes"], 4, config)
+    early = track(records, 4, config, verdict_at_cpa=True)
     expected = np.zeros_like(violations)
-    for e in judged:
-        expected[e.env, e.agent] += e.compliant is False
+    bad = early.verdict == VIOLATION
+    np.add.at(expected, (early.env[bad], early.agent[bad]), 1)
     assert expected.sum() > 10  # a real test: many violations in these episodes
     np.testing.assert_array_equal(violations, expected)
     np.testing.assert_allclose(shaped, -0.25 * expected, atol=1e-6)
+
+
+@pytest.mark.parametrize("controller", [GoalSeeker(), RandomController(3)], ids=["goal_seeker", "random"])
+def test_verdicts_at_cpa_are_the_evaluations_verdicts_where_the_first_approach_is_the_closest(controller):
+    config = EnvConfig.from_flat(**FLEET)
+    records, _, _ = play(config, 48, 11, controller)
+    judged = judge_encounters(records["trajectories"], records["alive"], records["classes"], 4, config)
+    early = track(records, 4, config, verdict_at_cpa=True)
+    # The last verdict of each encounter (a give-way encounter may be judged again, non-compliant).
+    by_start = {(e, a, j, s): k for k, (e, a, j, s) in enumerate(zip(early.env, early.agent, early.other,
+                                                                      early.start_step, strict=True))}  # fmt: skip
+    assert len(by_start) == len(judged) and len(early) >= len(judged)
+    keys = list(zip(early.env, early.agent, early.other, early.start_step, strict=True))
+    violations = [keys[k] for k in np.flatnonzero(early.verdict == VIOLATION)]
+    assert len(violations) == len(set(violations))  # never penalised twice
+    assert len(early) > len(judged) or controller.__class__ is RandomController  # re-judged give-ways happen
+    same_cpa = 0
+    for enc in judged:
+        k = by_start[(enc.env, enc.agent, enc.other, enc.start_step)]
+        assert early.end_step[k] <= enc.end_step and early.cpa_step[k] <= enc.cpa_step
+        if early.cpa_step[k] == enc.cpa_step:
+            same_cpa += 1
+            verdict = None if early.verdict[k] == NOT_JUDGED else bool(early.verdict[k])
+            assert verdict == enc.compliant
+            assert early.cpa_distance[k] == enc.cpa_distance and early.bearing_at_cpa[k] == enc.bearing_at_cpa
+    # Coverage of the comparison: most encounters have one closest approach (random ships wiggle more).
+    assert same_cpa > 0.75 * len(judged) and len(judged) > 50
 
 
 def test_the_penalty_leaves_the_episodes_unchanged():
