@@ -144,7 +144,7 @@ class World:
         reward_of[[WALL, STATIC, SHIP]] = ep.collision_reward
         reward_of[GOAL], reward_of[TIMEOUT] = ep.goal_reward, ep.timeout_reward
         self._reward_of = reward_of
-        # The COLREG reward shaping judges every (agent, moving ship) encounter as it ends.
+        # The COLREG reward shaping follows and judges every (agent, moving ship) encounter.
         self.encounters = (
             EncounterTracker(
                 E,
@@ -211,9 +211,7 @@ class World:
         if self.encounters is not None:
             mask = np.zeros(self.n_envs, dtype=bool)
             mask[idx] = True
-            codes = np.zeros_like(self.classes)
-            codes[:, self._rows, self._others] = self._pair_codes(slice(0, self.n_agents), self._others, self.alive)[0]
-            self.encounters.reset(mask, self._ship_states(), np.ones_like(self._moving), codes)
+            self.encounters.reset(mask, self._ship_states(), np.ones_like(self._moving), self._agent_codes())
 
     def _place_scenario(self, idx: np.ndarray) -> None:
         sc = self.scenario
@@ -450,19 +448,23 @@ class World:
         the state after its first step.
         """
         A = self.n_agents
-        codes = np.zeros_like(self.classes)
-        codes[:, self._rows, self._others] = self._pair_codes(slice(0, A), self._others, self.alive)[0]
         present = np.ones_like(self._moving)
         present[:, :A] = alive
         leaving = np.zeros_like(self._moving)
         leaving[:, :A] = ended
-        closed = self.encounters.update(self._ship_states(), present, codes, leaving)
+        closed = self.encounters.update(self._ship_states(), present, self._agent_codes(), leaving)
         bad = closed.verdict == VIOLATION
         return (
             np.bincount(closed.env[bad] * A + closed.agent[bad], minlength=self.n_envs * A)
             .reshape(self.n_envs, A)
             .astype(np.int32)
         )
+
+    def _agent_codes(self) -> np.ndarray:
+        """``(E, A, N)`` COLREG codes of every (agent, moving ship) pair, as :meth:`observe` keeps them."""
+        codes = np.zeros_like(self.classes)
+        codes[:, self._rows, self._others] = self._pair_codes(slice(0, self.n_agents), self._others, self.alive)[0]
+        return codes
 
     def _ship_states(self) -> np.ndarray:
         """``(E, N, 4)`` x, y, heading, speed of the moving ships (the evaluation's trajectory records)."""

@@ -91,9 +91,9 @@ class MarineParallelEnv(ParallelEnv):
     ## Rewards
     Only at the end of an agent's episode: +5 at the goal, -1 for a wall, static-obstacle or ship collision,
     0 at the timeout; 0 on every other step (no reward shaping, paper Eq. 4). Optional COLREG shaping, off by
-    default: with ``colreg_penalty > 0`` an agent also receives ``-colreg_penalty`` at the step each of its
-    COLREG encounters (head-on, give-way, overtaking) ends judged non-compliant, by the judge of the COLREG
-    compliance evaluation (``marine_pz.eval.colregs_compliance``).
+    default: with ``colreg_penalty > 0`` an agent also receives ``-colreg_penalty`` for each of its COLREG
+    encounters (head-on, give-way, overtaking) judged non-compliant by the judge of the COLREG compliance
+    evaluation (``marine_pz.eval.colregs_compliance``), one step after the encounter's closest approach.
 
     ## Starting State
     Random worlds: starts and goals uniform in [20, size-20]², headings uniform, speeds uniform over
