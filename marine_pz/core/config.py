@@ -23,6 +23,7 @@ __all__ = [
 ]
 
 MOVER_BEHAVIORS = ("random", "constant", "policy")
+COLREG_PENALTY_SCOPES = ("all", "at_risk")
 CELL_MAPPINGS = ("floor", "nearest")
 
 
@@ -256,6 +257,10 @@ class EpisodeConfig:
     of its encounters (head-on, give-way, overtaking) judged non-compliant by the judge of the COLREG
     compliance evaluation (safe distance twice the hitbox radius), one step after the encounter's first
     closest approach (:mod:`marine_pz.core.encounters`). 0: no shaping."""
+    colreg_penalty_scope: str = "all"
+    """Which non-compliant encounters ``colreg_penalty`` penalises: ``all`` (every judged one, as the overall
+    compliance figure counts them) or ``at_risk`` (only those at risk of collision, whose straight-line DCPA
+    at the start is below the safe distance: the rules apply "so as to involve risk of collision")."""
 
     def __post_init__(self) -> None:
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
@@ -266,6 +271,7 @@ class EpisodeConfig:
                 raise ValueError(f"{name} must be a finite number, got {value!r}")
         if self.colreg_penalty < 0:
             raise ValueError(f"colreg_penalty must be >= 0 (it is subtracted), got {self.colreg_penalty!r}")
+        _choice(self, "colreg_penalty_scope", COLREG_PENALTY_SCOPES)
 
 
 _SECTIONS: dict[str, type] = {

@@ -454,6 +454,8 @@ class World:
         leaving[:, :A] = ended
         closed = self.encounters.update(self._ship_states(), present, self._agent_codes(), leaving)
         bad = closed.verdict == VIOLATION
+        if self.config.episode.colreg_penalty_scope == "at_risk":
+            bad &= closed.dcpa_at_start < self.encounters.safe
         return (
             np.bincount(closed.env[bad] * A + closed.agent[bad], minlength=self.n_envs * A)
             .reshape(self.n_envs, A)

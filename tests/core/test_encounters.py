@@ -54,15 +54,19 @@ def track(records: dict, n_agents: int, config: EnvConfig, verdict_at_cpa: bool)
     )  # fmt: skip
 
 
+@pytest.mark.parametrize("scope", ["all", "at_risk"])
 @pytest.mark.parametrize("controller", [GoalSeeker(), RandomController(3)], ids=["goal_seeker", "random"])
-def test_world_penalises_exactly_the_encounters_judged_non_compliant(controller):
-    config = EnvConfig.from_flat(**FLEET, colreg_penalty=0.25)
+def test_world_penalises_exactly_the_encounters_judged_non_compliant(controller, scope):
+    config = EnvConfig.from_flat(**FLEET, colreg_penalty=0.25, colreg_penalty_scope=scope)
     records, violations, shaped = play(config, 48, 7, controller)
     early = track(records, 4, config, verdict_at_cpa=True)
     expected = np.zeros_like(violations)
     bad = early.verdict == VIOLATION
+    if scope == "at_risk":
+        assert (bad & (early.dcpa_at_start >= 26.0)).any()  # some violations are not at risk
+        bad &= early.dcpa_at_start < 26.0
     np.add.at(expected, (early.env[bad], early.agent[bad]), 1)
-    assert expected.sum() > 10  # a real test: many violations in these episodes
+    assert expected.sum() > 5  # a real test: many violations in these episodes
     np.testing.assert_array_equal(violations, expected)
     np.testing.assert_allclose(shaped, -0.25 * expected, atol=1e-6)
 
@@ -150,6 +154,11 @@ def test_the_running_encounters_are_part_of_the_world_state():
 def test_colreg_penalty_must_be_a_non_negative_number(value):
     with pytest.raises(ValueError, match="colreg_penalty"):
         EnvConfig.from_flat(colreg_penalty=value)
+
+
+def test_colreg_penalty_scope_is_checked():
+    with pytest.raises(ValueError, match="colreg_penalty_scope"):
+        EnvConfig.from_flat(colreg_penalty=1.0, colreg_penalty_scope="risky")
 
 
 def test_tracker_state_shapes_are_checked():
