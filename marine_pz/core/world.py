@@ -524,21 +524,20 @@ class World:
             ``(grids, codes, visible, dx, dy)``: the ``(E, O, C)`` grids, and per (observer, target) pair the
             COLREG code (NONE where not visible), the visibility and the world-frame offset of the target.
         """
-        codes, visible, dx, dy = self._pair_codes(cols, others, active)
-        own_x, own_y = self.x[:, cols], self.y[:, cols]
+        codes, visible, dx, dy, targets = self._pair_codes(cols, others, active)
         grids = build_grids(
             self.layout,
-            own_x=own_x,
-            own_y=own_y,
+            own_x=self.x[:, cols],
+            own_y=self.y[:, cols],
             own_heading=self.heading[:, cols],
             goal_x=goal_x,
             goal_y=goal_y,
             static_x=self.static_x,
             static_y=self.static_y,
-            ship_x=self.x[:, others],
-            ship_y=self.y[:, others],
-            ship_heading=self.heading[:, others],
-            ship_speed=self.speed[:, others],
+            ship_x=targets[0],
+            ship_y=targets[1],
+            ship_heading=targets[2],
+            ship_speed=targets[3],
             ship_visible=visible,
             ship_class=codes,
             observer_active=active,
@@ -549,20 +548,21 @@ class World:
         """COLREG codes of the observers at ``cols`` towards the ships ``others`` (see :meth:`_grids_of`).
 
         Returns:
-            ``(codes, visible, dx, dy)``: per (observer, target) pair the int8 code (NONE where not visible),
-            the visibility, and the world-frame offset of the target (m).
+            ``(codes, visible, dx, dy, targets)``: per (observer, target) pair the int8 code (NONE where not
+            visible), the visibility and the world-frame offset of the target (m); ``targets`` the targets' x, y,
+            heading and speed.
         """
         cfg = self.config
         moving = self._moving
         moving[:, : self.n_agents] = self.alive
-        heading, speed = self.heading[:, others], self.speed[:, others]
+        tx, ty, heading, speed = self.x[:, others], self.y[:, others], self.heading[:, others], self.speed[:, others]
         visible = moving[:, others] & active[..., None]
-        dx, dy = self.x[:, others] - self.x[:, cols, None], self.y[:, others] - self.y[:, cols, None]
+        dx, dy = tx - self.x[:, cols, None], ty - self.y[:, cols, None]
         codes = colregs.classify_batch(
             dx, dy, self.heading[:, cols, None], self.speed[:, cols, None], heading, speed, cfg.colreg,
             cfg.grid.horizon,
         )  # fmt: skip
-        return np.where(visible, codes, colregs.NONE).astype(np.int8), visible, dx, dy
+        return np.where(visible, codes, colregs.NONE).astype(np.int8), visible, dx, dy, (tx, ty, heading, speed)
 
     @property
     def ship_names(self) -> tuple[str, ...]:
