@@ -78,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="COLREG encoding of the grid (default: as the checkpoint was trained; on for baselines)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON line last")
-    return p  # fmt: skip
+    return p
 
 
 def make_controller(args: argparse.Namespace):
@@ -181,18 +181,15 @@ def print_shared(row: dict, title: str) -> None:
     rows = [("accuracy", "accuracy %"), ("accuracy_all", "accuracy, all agent-episodes %"),
             ("mean_steps", "mean time step"), ("ship_ship_collision", "ship-ship collision %"),
             ("static_collision", "static collision %"), ("wall_collision", "wall collision %"),
-            ("timeout", "timeout %"), ("agent_episodes", "agent-episodes"), ("excluded", "excluded (< 20 steps)"),
-            ("colreg_compliance", "COLREG compliance %")]  # fmt: skip
+            ("timeout", "timeout %"), ("agent_episodes", "agent-episodes"),
+            ("excluded", "excluded (< 20 steps)")]  # fmt: skip
     for key, label in rows:
         print(f"{label:<32}{_cell(row[key])}")
-    for name in ("head_on", "give_way", "overtaking", "stand_on"):
-        cell = f"{_cell(row['compliance_by_class'][name]).strip()} ({row['encounters'][name]})"
-        print(f"{'  ' + name + ' % (encounters)':<32}{cell:>14}")
-    risk = row["at_risk"]
-    print(f"{'COLREG compliance at risk %':<32}{_cell(risk['colreg_compliance'])}")
-    for name in ("head_on", "give_way", "overtaking", "stand_on"):
-        cell = f"{_cell(risk['compliance_by_class'][name]).strip()} ({risk['encounters'][name]})"
-        print(f"{'  ' + name + ' % (encounters)':<32}{cell:>14}")
+    for label, part in (("COLREG compliance %", row), ("COLREG compliance at risk %", row["at_risk"])):
+        print(f"{label:<32}{_cell(part['colreg_compliance'])}")
+        for name in ("head_on", "give_way", "overtaking", "stand_on"):
+            cell = f"{_cell(part['compliance_by_class'][name]).strip()} ({part['encounters'][name]})"
+            print(f"{'  ' + name + ' % (encounters)':<32}{cell:>14}")
     print(f"{'seconds':<32}{_cell(row['seconds'])}")
 
 

@@ -73,6 +73,7 @@ __all__ = [
     "judge_encounters",
     "judge_records",
     "summarize_compliance",
+    "track_records",
 ]
 
 DUTY_CLASSES = ("head_on", "give_way", "overtaking")
@@ -252,16 +253,24 @@ def judge_encounters(
     tracker = EncounterTracker(
         E, A, N, horizon=config.grid.horizon, jump=0.5 * config.world.arena_size, safe_distance=safe
     )
-    present = np.ones((len(traj) + 1, E, N), dtype=bool)  # a mover is always present
-    present[-1] = False  # the records end: every encounter still running ends at the last step
-    for t in range(len(traj)):
-        # An agent is present at the step its episode ends (the position where it ended counts).
-        present[t, :, :A] = live[t] | (live[t - 1] if t > 0 else False)
-    closed = [
-        tracker.update(traj[t], present[t], codes[t], leaving=present[t] & ~present[t + 1]) for t in range(len(traj))
-    ]
-    out = _encounters(ClosedEncounters.concatenate(closed), A, compliance.stand_on_heading_change, risk)
+    out = _encounters(track_records(tracker, traj, live, codes), A, compliance.stand_on_heading_change, risk)
     return sorted(out, key=lambda e: (e.end_step, e.env, e.agent, e.other))
+
+
+def track_records(
+    tracker: EncounterTracker, trajectories: list[np.ndarray], alive: list[np.ndarray], classes: list[np.ndarray]
+) -> ClosedEncounters:
+    """Drive a fresh ``tracker`` over recorded episodes (the inputs of :func:`judge_encounters`, already
+    checked); every verdict it returns, in step order."""
+    T, (E, N, _), A = len(trajectories), trajectories[0].shape, tracker.shape[1]
+    present = np.ones((T + 1, E, N), dtype=bool)  # a mover is always present
+    present[-1] = False  # the records end: every encounter still running ends at the last step
+    for t in range(T):
+        # An agent is present at the step its episode ends (the position where it ended counts).
+        present[t, :, :A] = alive[t] | (alive[t - 1] if t > 0 else False)
+    return ClosedEncounters.concatenate(
+        [tracker.update(trajectories[t], present[t], classes[t], present[t] & ~present[t + 1]) for t in range(T)]
+    )
 
 
 def judge_records(

@@ -25,6 +25,7 @@ from torch import nn
 
 from marine_pz.core.config import EnvConfig
 from marine_pz.core.world import OUTCOME_NAMES, World
+from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
 from marine_pz.rl.frame_stack import FrameStack
 from marine_pz.rl.networks import ActorCritic
 from marine_pz.rl.policy import PolicyMovers
@@ -293,8 +294,6 @@ class PPO:
 
     def _load_weights(self, path: str) -> None:
         """The network weights of checkpoint ``path`` (for ``init_from``)."""
-        from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
-
         state = load_checkpoint(path)
         spec = state["policy"]
         mine = {"obs_dim": self.obs_dim, "frame_stack": self.cfg.frame_stack, "hidden": list(self.cfg.hidden),

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.encounters import NOT_JUDGED, VIOLATION, ClosedEncounters, EncounterTracker
+from marine_pz.core.encounters import NOT_JUDGED, VIOLATION, EncounterTracker
 from marine_pz.core.world import World
 from marine_pz.eval import GoalSeeker, RandomController
-from marine_pz.eval.colregs_compliance import judge_encounters
+from marine_pz.eval.colregs_compliance import judge_encounters, track_records
 
 FLEET = {"n_agents": 4, "n_movers": 2, "n_static": 2}
 
@@ -38,20 +38,12 @@ def play(config: EnvConfig, n_envs: int, seed: int, controller) -> tuple[dict, n
     return records, violations, shaped
 
 
-def track(records: dict, n_agents: int, config: EnvConfig, verdict_at_cpa: bool):
-    """Drive a tracker over recorded episodes as the evaluation does; every verdict it returns."""
-    traj, live = records["trajectories"], records["alive"]
-    E, N, _ = traj[0].shape
+def track(records: dict, n_agents: int, verdict_at_cpa: bool):
+    """Every verdict of a tracker driven over recorded episodes as the evaluation drives it."""
+    E, N, _ = records["trajectories"][0].shape
     tracker = EncounterTracker(E, n_agents, N, horizon=120.0, jump=175.0, safe_distance=26.0,
                                verdict_at_cpa=verdict_at_cpa)  # fmt: skip
-    present = np.ones((len(traj) + 1, E, N), dtype=bool)
-    present[-1] = False
-    for t in range(len(traj)):
-        present[t, :, :n_agents] = live[t] | (live[t - 1] if t > 0 else False)
-    return ClosedEncounters.concatenate(
-        [tracker.update(traj[t], present[t], records["classes"][t], present[t] & ~present[t + 1])
-         for t in range(len(traj))]
-    )  # fmt: skip
+    return track_records(tracker, records["trajectories"], records["alive"], records["classes"])
 
 
 @pytest.mark.parametrize("scope", ["all", "at_risk"])
@@ -59,7 +51,7 @@ def track(records: dict, n_agents: int, config: EnvConfig, verdict_at_cpa: bool)
 def test_world_penalises_exactly_the_encounters_judged_non_compliant(controller, scope):
     config = EnvConfig.from_flat(**FLEET, colreg_penalty=0.25, colreg_penalty_scope=scope)
     records, violations, shaped = play(config, 48, 7, controller)
-    early = track(records, 4, config, verdict_at_cpa=True)
+    early = track(records, 4, verdict_at_cpa=True)
     expected = np.zeros_like(violations)
     bad = early.verdict == VIOLATION
     if scope == "at_risk":
@@ -76,7 +68,7 @@ def test_verdicts_at_cpa_are_the_evaluations_verdicts_where_the_first_approach_i
     config = EnvConfig.from_flat(**FLEET)
     records, _, _ = play(config, 48, 11, controller)
     judged = judge_encounters(records["trajectories"], records["alive"], records["classes"], 4, config)
-    early = track(records, 4, config, verdict_at_cpa=True)
+    early = track(records, 4, verdict_at_cpa=True)
     # The last verdict of each encounter (a give-way encounter may be judged again, non-compliant).
     by_start = {(e, a, j, s): k for k, (e, a, j, s) in enumerate(zip(early.env, early.agent, early.other,
                                                                       early.start_step, strict=True))}  # fmt: skip

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import supersuit as ss
 import torch
+from helpers import run_ppo
 
 import marine_pz
 from marine_pz.rl import PPO, PRESETS, CheckpointError, FrameStack, PPOConfig, load_policy, save_checkpoint
@@ -112,20 +113,9 @@ def test_collect_counts_only_live_ships_and_fills_every_row():
     assert ppo.valid.all() and ppo.counters.global_step == ppo.valid.numel()
 
 
-def _run(iterations, cfg, checkpoint_at=None, tmp_path=None):
-    ppo = PPO(cfg)
-    for i in range(iterations):
-        if checkpoint_at is not None and i == checkpoint_at:
-            path = save_checkpoint(ppo.state_dict(), tmp_path / "mid.pt")
-            ppo = PPO(cfg)
-            ppo.load_state_dict(torch.load(path, weights_only=True))
-        ppo.iteration()
-    return ppo
-
-
 def test_resume_reproduces_the_next_update_exactly(tmp_path):
-    straight = _run(3, TINY)
-    resumed = _run(3, TINY, checkpoint_at=2, tmp_path=tmp_path)
+    straight = run_ppo(3, TINY)
+    resumed = run_ppo(3, TINY, checkpoint_at=2, tmp_path=tmp_path)
     for (name, a), (_, b) in zip(straight.model.state_dict().items(), resumed.model.state_dict().items(), strict=True):
         torch.testing.assert_close(a, b, rtol=0, atol=0, msg=name)
     np.testing.assert_array_equal(straight.world.x, resumed.world.x)

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 import torch
+from helpers import run_ppo
 
 import marine_pz
 from marine_pz.core.config import EnvConfig
@@ -201,16 +202,8 @@ def test_single_learner_among_policy_movers_resumes_exactly(checkpoint, tmp_path
     cfg = dataclasses.replace(PRESETS["fast"], n_envs=4, rollout_steps=8, hidden=(16, 16), torch_threads=1,
                               mover_policy=str(checkpoint), eval_every_s=0.0, progress=False)  # fmt: skip
     assert env_config_of(cfg).world.mover_behavior == "policy"
-    straight = PPO(cfg)
-    for _ in range(3):
-        straight.iteration()
-    resumed = PPO(cfg)
-    resumed.iteration()
-    resumed.iteration()
-    path = save_checkpoint(resumed.state_dict(), tmp_path / "mid.pt")
-    resumed = PPO(cfg)
-    resumed.load_state_dict(torch.load(path, weights_only=True))
-    resumed.iteration()
+    straight = run_ppo(3, cfg)
+    resumed = run_ppo(3, cfg, checkpoint_at=2, tmp_path=tmp_path)
     np.testing.assert_array_equal(straight.world.x, resumed.world.x)
     np.testing.assert_array_equal(straight.movers.stack.buffer, resumed.movers.stack.buffer)
     for a, b in zip(straight.model.parameters(), resumed.model.parameters(), strict=True):
@@ -266,13 +259,7 @@ def test_shaped_training_resumes_exactly_and_logs_its_violations(tmp_path):
     assert any(s["colreg_violations"] > 0 for s in stats)  # random ships break the rules
     assert (straight.rewards.numpy() % 0.5 != 0).sum() == 0  # every reward a sum of -1, 5 and -0.5 terms
     assert straight.world.encounters is not None
-    resumed = PPO(cfg)
-    resumed.iteration()
-    resumed.iteration()
-    path = save_checkpoint(resumed.state_dict(), tmp_path / "mid.pt")
-    resumed = PPO(cfg)
-    resumed.load_state_dict(torch.load(path, weights_only=True))
-    resumed.iteration()
+    resumed = run_ppo(3, cfg, checkpoint_at=2, tmp_path=tmp_path)
     torch.testing.assert_close(straight.rewards, resumed.rewards, rtol=0, atol=0)
     for a, b in zip(straight.model.parameters(), resumed.model.parameters(), strict=True):
         torch.testing.assert_close(a, b, rtol=0, atol=0)
