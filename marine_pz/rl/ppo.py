@@ -16,6 +16,7 @@ bootstrap.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -103,6 +104,10 @@ class PPOConfig:
     """Hidden activation: tanh or relu."""
     frame_stack: int = 4
     """Grids stacked as the network input (4: 832 values)."""
+    precision: str = "float32"
+    """Arithmetic of the network's forward and backward passes in rollouts and updates: "float32", or
+    "bfloat16" (torch CPU autocast; weights, optimiser and returns stay float32). bfloat16 is faster only on
+    CPUs with AMX or AVX512-BF16 (this project's VM: 1.2x on 2 x 128, 1.7x on 2 x 256), slower elsewhere."""
 
     # --- the run
     seed: int = 1
@@ -150,6 +155,8 @@ class PPOConfig:
             raise ValueError(f"hidden must be positive layer sizes, got {self.hidden!r}")
         if self.activation not in ("tanh", "relu"):
             raise ValueError(f"activation must be 'tanh' or 'relu', got {self.activation!r}")
+        if self.precision not in ("float32", "bfloat16"):
+            raise ValueError(f"precision must be 'float32' or 'bfloat16', got {self.precision!r}")
         if self.batch_size < self.n_minibatches:
             raise ValueError(f"the batch ({self.batch_size}) is smaller than n_minibatches ({self.n_minibatches})")
 
@@ -185,10 +192,11 @@ PRESETS: dict[str, PPOConfig] = {
     ),
     # Tuned for a 2-core CPU (see the README for the measurements behind it): two hidden layers of 128
     # cost about 20x less per sample than the paper's 3 × 512 (the PPO update, not the simulator, is the
-    # bottleneck on a CPU) and learned as fast per sample as 2 × 256 in our trials; GAE(0.95) lowers the
-    # variance of the returns; 256 environments × 32 steps give 8,192-sample batches, so the policy improves
-    # about twice a second; a learning rate of 1e-3 (the KL per update stays below 0.01), annealed to 0.
-    "fast": PPOConfig(),
+    # bottleneck on a CPU); GAE(0.95) lowers the variance of the returns; 256 environments × 32 steps give
+    # 8,192-sample batches, so the policy improves about twice a second; a learning rate of 1e-3 (the KL per
+    # update stays below 0.01), annealed to 0 over 30 M agent-steps (about 30 minutes); bfloat16 passes, 1.4x
+    # faster per iteration on this VM's AMX cores (pass --precision float32 on a CPU without them).
+    "fast": PPOConfig(total_steps=30_000_000, precision="bfloat16"),
 }
 
 SHARED_PRESETS: dict[str, PPOConfig] = {
@@ -196,7 +204,8 @@ SHARED_PRESETS: dict[str, PPOConfig] = {
     # paper's density 3 with the random movers replaced by learners. The algorithm is the single-learner
     # `fast` preset with 2 × 256 hidden units at 5e-4 (the larger network learned faster per wall-clock second
     # in our single-learner trials) on 128 environments × 4 agents × 32 steps (16,384 rows, of which the
-    # ships still at sea are the samples). An environment restarts when its last agent is done
+    # ships still at sea are the samples). float32 passes: the shipped shared policy was trained so (bfloat16 is
+    # a flag away, unmeasured here). An environment restarts when its last agent is done
     # (auto_reset="env"): training then sees exactly the situations the evaluation plays (every ship starts
     # together, the traffic thins out as ships arrive), and every episode draws new static obstacles; the
     # finished ships' rows cost one forward pass each and are masked out of the update.
@@ -209,6 +218,7 @@ SHARED_PRESETS: dict[str, PPOConfig] = {
         hidden=(256, 256),
         learning_rate=5e-4,
         total_steps=12_000_000,
+        precision="float32",
         out="runs/shared",
     ),
     # The paper's learner (SPEC §8) on the shared world: 100 environments × 4 agents × 75 steps ≈ 30,000 rows.
@@ -232,6 +242,12 @@ def env_config_of(cfg: PPOConfig, density: int | None = None) -> EnvConfig:
     if cfg.mover_policy is not None:
         fields["mover_behavior"] = "policy"
     return EnvConfig.from_flat(**fields)
+
+
+def native_bfloat16() -> bool:
+    """Whether this CPU multiplies bfloat16 natively (AMX or AVX512-BF16), where ``precision="bfloat16"`` pays."""
+    checks = (getattr(torch.cpu, name, None) for name in ("_is_amx_tile_supported", "_is_avx512_bf16_supported"))
+    return any(check() for check in checks if check is not None)
 
 
 def sample_actions(logits: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
@@ -262,6 +278,12 @@ class PPO:
     def __init__(self, cfg: PPOConfig) -> None:
         self.cfg = cfg
         torch.set_num_threads(cfg.torch_threads)
+        if cfg.precision == "bfloat16" and not native_bfloat16():
+            warnings.warn(
+                "precision='bfloat16' on a CPU without AMX or AVX512-BF16: its bfloat16 arithmetic is emulated and "
+                "slower than float32; pass --precision float32",
+                stacklevel=2,
+            )
         self.env_config = env_config_of(cfg)
         self.world = World(
             self.env_config, cfg.n_envs, rng=np.random.default_rng([cfg.seed, 0]), auto_reset=cfg.auto_reset
@@ -303,6 +325,10 @@ class PPO:
             raise CheckpointError(f"init_from {path}: its network differs from this run's (checkpoint, run): {differ}")
         self.model.load_state_dict(state["model"])
 
+    def _precision(self) -> torch.autocast:
+        """The autocast context of the network's passes (a no-op at float32)."""
+        return torch.autocast("cpu", dtype=torch.bfloat16, enabled=self.cfg.precision == "bfloat16")
+
     # ------------------------------------------------------------------ rollouts
     def collect(self) -> None:
         """Fill the storage with ``rollout_steps`` steps of every row."""
@@ -311,8 +337,8 @@ class PPO:
         for t in range(cfg.rollout_steps):
             self.obs[t] = self.next_obs
             alive = torch.from_numpy(world.alive.reshape(R).copy())
-            with torch.no_grad():
-                logits = self.model.logits(self.next_obs)
+            with torch.no_grad(), self._precision():
+                logits = self.model.logits(self.next_obs).float()
                 self.values[t] = self.model.value(self.next_obs)
             action = sample_actions(logits, self.generator)
             self.logprobs[t] = torch.log_softmax(logits, -1).gather(1, action[:, None]).squeeze(1)
@@ -339,8 +365,8 @@ class PPO:
     def advantages(self) -> tuple[torch.Tensor, torch.Tensor]:
         """GAE(λ) advantages and returns, ``(T, R)`` each; invalid samples get 0 and cut the recursion."""
         cfg = self.cfg
-        with torch.no_grad():
-            next_value = self.model.value(self.next_obs)
+        with torch.no_grad(), self._precision():
+            next_value = self.model.value(self.next_obs).float()
         adv = torch.zeros_like(self.rewards)
         last = torch.zeros(self.rows)
         for t in reversed(range(cfg.rollout_steps)):
@@ -375,7 +401,9 @@ class PPO:
             order = torch.randperm(n, generator=self.generator)
             for start in range(0, n - mb + 1, mb):
                 idx = order[start : start + mb]
-                logits = self.model.logits(b_obs[idx])
+                with self._precision():
+                    logits = self.model.logits(b_obs[idx]).float()
+                    value = self.model.value(b_obs[idx]).float()
                 logp_all = torch.log_softmax(logits, -1)
                 logp = logp_all.gather(1, b_act[idx, None]).squeeze(1)
                 entropy = -(logp_all.exp() * logp_all).sum(-1).mean()
@@ -385,7 +413,7 @@ class PPO:
                 if cfg.norm_adv:
                     a = (a - a.mean()) / (a.std() + 1e-8)
                 policy_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - cfg.clip_coef, 1 + cfg.clip_coef)).mean()
-                value_loss = 0.5 * (self.model.value(b_obs[idx]) - b_ret[idx]).pow(2).mean()
+                value_loss = 0.5 * (value - b_ret[idx]).pow(2).mean()
                 loss = policy_loss + cfg.vf_coef * value_loss - cfg.ent_coef * entropy
                 self.optimizer.zero_grad(set_to_none=True)
                 loss.backward()

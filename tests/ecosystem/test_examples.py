@@ -84,3 +84,17 @@ def test_rllib_help_shows_the_cluster_options():
                           text=True, timeout=120)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "--num-env-runners" in proc.stdout and "--address" in proc.stdout
+
+
+def test_failure_analysis_accounts_for_every_collision():
+    out = run_example("failure_analysis.py", "--checkpoint", "checkpoints/single_agent.pt", "--density", "5",
+                      "--episodes", "60", "--seed", "4")  # fmt: skip
+    lists = [[int(v) for v in re.findall(r"\d+", m)] for m in re.findall(r": \[([\d, ]*)\]", out)]
+    (n_ship, short_ship), (n_static, short_static) = (
+        tuple(int(v) for v in m) for m in re.findall(r"collisions: (\d+), (\d+) in episodes under 20", out)
+    )
+    seen, seen_counted, gaps = lists
+    assert n_ship + n_static > 0, out  # density 5 with 60 episodes: some collisions to account for
+    assert len(seen) == n_ship and len(seen_counted) == n_ship - short_ship, out
+    assert set(seen_counted) <= set(seen) and all(0 <= s <= 300 for s in seen), out
+    assert len(gaps) == n_static - short_static and all(g >= 0 for g in gaps), out

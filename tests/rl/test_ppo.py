@@ -13,7 +13,7 @@ from marine_pz.rl import PPO, PRESETS, CheckpointError, FrameStack, PPOConfig, l
 
 TINY = dataclasses.replace(
     PRESETS["fast"], n_envs=8, rollout_steps=16, total_steps=10_000, hidden=(32, 32), torch_threads=1,
-    eval_every_s=0.0, progress=False,
+    eval_every_s=0.0, progress=False, precision="float32",
 )  # fmt: skip
 
 
@@ -46,9 +46,10 @@ def test_frame_stack_reset_clears_only_the_given_rows():
     np.testing.assert_array_equal(out, [[2, 2, 3, 3], [0, 0, 3, 3], [2, 2, 3, 3]])
 
 
-def test_ppo_update_learns_a_contextual_bandit():
+@pytest.mark.parametrize("precision", ["float32", "bfloat16"])
+def test_ppo_update_learns_a_contextual_bandit(precision):
     # Reward 1 for action 1 in any state, every step an episode: the update must raise P(action 1).
-    ppo = PPO(dataclasses.replace(TINY, learning_rate=3e-3, ent_coef=0.0))
+    ppo = PPO(dataclasses.replace(TINY, learning_rate=3e-3, ent_coef=0.0, precision=precision))
     gen = torch.Generator().manual_seed(0)
     T, R = ppo.obs.shape[:2]
 
@@ -113,9 +114,11 @@ def test_collect_counts_only_live_ships_and_fills_every_row():
     assert ppo.valid.all() and ppo.counters.global_step == ppo.valid.numel()
 
 
-def test_resume_reproduces_the_next_update_exactly(tmp_path):
-    straight = run_ppo(3, TINY)
-    resumed = run_ppo(3, TINY, checkpoint_at=2, tmp_path=tmp_path)
+@pytest.mark.parametrize("precision", ["float32", "bfloat16"])
+def test_resume_reproduces_the_next_update_exactly(tmp_path, precision):
+    cfg = dataclasses.replace(TINY, precision=precision)
+    straight = run_ppo(3, cfg)
+    resumed = run_ppo(3, cfg, checkpoint_at=2, tmp_path=tmp_path)
     for (name, a), (_, b) in zip(straight.model.state_dict().items(), resumed.model.state_dict().items(), strict=True):
         torch.testing.assert_close(a, b, rtol=0, atol=0, msg=name)
     np.testing.assert_array_equal(straight.world.x, resumed.world.x)
@@ -191,7 +194,7 @@ def test_atomic_save_leaves_no_partial_file(tmp_path, monkeypatch):
 @pytest.mark.parametrize(
     ("field", "value"),
     [("n_envs", 0), ("gamma", 1.5), ("auto_reset", "sometimes"), ("hidden", ()), ("activation", "gelu"),
-     ("learning_rate", 0.0), ("n_movers", -1)],
+     ("learning_rate", 0.0), ("n_movers", -1), ("precision", "float16")],
 )  # fmt: skip
 def test_invalid_ppo_config(field, value):
     with pytest.raises(ValueError, match=field):
@@ -202,3 +205,10 @@ def test_paper_preset_is_spec_section_8():
     p = PRESETS["paper"]
     assert (p.hidden, p.learning_rate, p.gamma, p.clip_coef, p.batch_size) == ((512, 512, 512), 1e-4, 0.99, 0.1, 30_000)
     assert (p.n_minibatches, p.vf_coef, p.ent_coef, p.gae_lambda, p.frame_stack) == (10, 0.5, 0.01, 1.0, 4)
+
+
+def test_bfloat16_warns_on_a_cpu_without_native_bfloat16(monkeypatch):
+    for name in ("_is_amx_tile_supported", "_is_avx512_bf16_supported"):
+        monkeypatch.setattr(torch.cpu, name, lambda: False, raising=False)
+    with pytest.warns(UserWarning, match="precision float32"):
+        PPO(dataclasses.replace(TINY, precision="bfloat16"))
