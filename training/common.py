@@ -186,7 +186,8 @@ def train(cfg: PPOConfig, evaluate: Callable[[PPO], dict[str, float]] | None = N
 
 def print_config(cfg: PPOConfig, preset: str) -> None:
     fields = ", ".join(f"{k}={v}" for k, v in dataclasses.asdict(cfg).items())
-    print(f"preset {preset}: {fields}", flush=True)
+    source = f"resumed from {cfg.resume} (its own config, flags applied)" if cfg.resume else f"preset {preset}"
+    print(f"{source}: {fields}", flush=True)
 
 
 __all__ = ["EVAL_SEED", "RunLog", "config_from_checkpoint", "evaluate_now", "parse_config", "print_config", "train"]

@@ -106,8 +106,9 @@ class PPOConfig:
     """Grids stacked as the network input (4: 832 values)."""
     precision: str = "float32"
     """Arithmetic of the network's forward and backward passes in rollouts and updates: "float32", or
-    "bfloat16" (torch CPU autocast; weights, optimiser and returns stay float32). bfloat16 is faster only on
-    CPUs with AMX or AVX512-BF16 (this project's VM: 1.2x on 2 x 128, 1.7x on 2 x 256), slower elsewhere."""
+    "bfloat16" (torch CPU autocast; weights, optimiser and returns stay float32, and a loaded policy acts in
+    float32). bfloat16 is faster only on CPUs with AMX or AVX512-BF16 (this project's VM: 1.4x per iteration
+    on 2 x 128, 1.3x on 2 x 256), slower elsewhere."""
 
     # --- the run
     seed: int = 1
