@@ -14,23 +14,22 @@ import argparse
 
 import numpy as np
 
-from marine_pz.core.world import World
-from marine_pz.eval import run_episodes
+from marine_pz.eval import evaluation_world, run_episodes
 from marine_pz.eval.protocol import SHIP, STATIC, PolicyController
 from marine_pz.rl import load_policy
 from marine_pz.rl.ppo import PRESETS, env_config_of
 
 
-def sighting_steps(traj: np.ndarray, env: int, end: int, horizon: float) -> tuple[int, int]:
-    """``(mover, steps)``: the mover nearest the agent at step ``end`` of environment ``env`` and the steps it
-    had been within ``horizon`` of the agent without a break. ``traj``: (T, E, N, 4) states, agent first."""
+def sighting_steps(traj: np.ndarray, env: int, end: int, horizon: float) -> int:
+    """The steps the mover nearest the agent at step ``end`` of environment ``env`` had been within ``horizon``
+    of the agent without a break. ``traj``: (T, E, N, 4) states, agent first."""
     agent, movers = traj[end, env, 0, :2], traj[end, env, 1:, :2]
     mover = 1 + int(np.argmin(np.hypot(*(movers - agent).T)))
     seen = np.hypot(*(traj[: end + 1, env, mover, :2] - traj[: end + 1, env, 0, :2]).T) <= horizon
     start = end
     while start > 0 and seen[start - 1]:
         start -= 1
-    return mover, end - start
+    return end - start
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -43,16 +42,14 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
 
     config = env_config_of(PRESETS["fast"], density=args.density)
-    world = World(config, args.episodes, rng=np.random.default_rng([args.seed, 1]))
-    world.reset()
-    goal_x, goal_y = world.goal_x[:, 0].copy(), world.goal_y[:, 0].copy()
-    static_x, static_y = world.static_x.copy(), world.static_y.copy()
+    world = evaluation_world(config, args.episodes, args.seed)  # keeps its episodes' goals and obstacles
     records = run_episodes(config, PolicyController(load_policy(args.checkpoint)), world=world, record=True)
+    goal_x, goal_y, static_x, static_y = world.goal_x[:, 0], world.goal_y[:, 0], world.static_x, world.static_y
     traj, outcome, steps = np.stack(records.trajectories), records.outcome, records.steps
     counted = steps >= args.min_steps
 
     ship = np.flatnonzero(outcome == SHIP)
-    seen = np.array([sighting_steps(traj, e, steps[e], config.grid.horizon)[1] for e in ship], dtype=int)
+    seen = np.array([sighting_steps(traj, e, steps[e], config.grid.horizon) for e in ship], dtype=int)
     print(f"ship collisions: {ship.size}, {int((~counted[ship]).sum())} in episodes under {args.min_steps} steps")
     print(f"  steps the mover had been in sight: {sorted(seen.tolist())}")
     print(f"  counted ones: {sorted(seen[counted[ship]].tolist())}")

@@ -287,11 +287,9 @@ def play(config: EnvConfig, controller: Any, episodes: int, seed: int) -> tuple[
     Returns:
         The world (its goals and static obstacles are those of the episodes) and the records.
     """
-    from marine_pz.core.world import World
-    from marine_pz.eval import run_episodes
+    from marine_pz.eval import evaluation_world, run_episodes
 
-    world = World(config, episodes, rng=np.random.default_rng([seed, 1]))  # as run_episodes builds it
-    world.reset()
+    world = evaluation_world(config, episodes, seed)
     records = run_episodes(config, controller, record=True, world=world)
     return world, records
 

@@ -5,8 +5,17 @@ from marine_pz.eval.protocol import (
     GoalSeeker,
     PolicyController,
     RandomController,
+    evaluation_world,
     run_episodes,
     summarize,
 )
 
-__all__ = ["EpisodeRecords", "GoalSeeker", "PolicyController", "RandomController", "run_episodes", "summarize"]
+__all__ = [
+    "EpisodeRecords",
+    "GoalSeeker",
+    "PolicyController",
+    "RandomController",
+    "evaluation_world",
+    "run_episodes",
+    "summarize",
+]

@@ -23,6 +23,7 @@ __all__ = [
     "GoalSeeker",
     "PolicyController",
     "RandomController",
+    "evaluation_world",
     "run_episodes",
     "summarize",
 ]
@@ -110,6 +111,14 @@ class EpisodeRecords:
     """Per step, the (E, A, N) COLREG codes, when recorded."""
 
 
+def evaluation_world(config: EnvConfig, episodes: int = 500, seed: int = 2023) -> World:
+    """The reset world of an evaluation: ``episodes`` environments drawn from the evaluation stream
+    ``[seed, 1]`` (the one :func:`run_episodes` plays when given no world)."""
+    world = World(config, episodes, rng=np.random.default_rng([seed, 1]))
+    world.reset()
+    return world
+
+
 def run_episodes(
     config: EnvConfig,
     controller: Controller,
@@ -133,8 +142,7 @@ def run_episodes(
             the world has any.
     """
     if world is None:
-        world = World(config, episodes, rng=np.random.default_rng([seed, 1]))
-        world.reset()
+        world = evaluation_world(config, episodes, seed)
     controller.reset(world)
     if world.n_policy_movers and movers is None:
         raise ValueError(f"the world has {world.n_policy_movers} policy movers: pass movers (a PolicyMovers)")
