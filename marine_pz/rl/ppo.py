@@ -107,8 +107,8 @@ class PPOConfig:
     precision: str = "float32"
     """Arithmetic of the network's forward and backward passes in rollouts and updates: "float32", or
     "bfloat16" (torch CPU autocast; weights, optimiser and returns stay float32, and a loaded policy acts in
-    float32). bfloat16 is faster only on CPUs with AMX or AVX512-BF16 (this project's VM: 1.4x per iteration
-    on 2 x 128, 1.3x on 2 x 256), slower elsewhere."""
+    float32). bfloat16 is faster only on CPUs with AMX or AVX512-BF16 (this project's VM: 1.3x per iteration
+    on 2 x 128, 1.5x on 2 x 256), slower elsewhere."""
 
     # --- the run
     seed: int = 1
@@ -195,7 +195,7 @@ PRESETS: dict[str, PPOConfig] = {
     # cost about 20x less per sample than the paper's 3 × 512 (the PPO update, not the simulator, is the
     # bottleneck on a CPU); GAE(0.95) lowers the variance of the returns; 256 environments × 32 steps give
     # 8,192-sample batches, so the policy improves about twice a second; a learning rate of 1e-3 (the KL per
-    # update stays below 0.01), annealed to 0 over 30 M agent-steps (about 30 minutes); bfloat16 passes, 1.4x
+    # update stays below 0.01), annealed to 0 over 30 M agent-steps (about 30 minutes); bfloat16 passes, 1.3x
     # faster per iteration on this VM's AMX cores (pass --precision float32 on a CPU without them).
     "fast": PPOConfig(total_steps=30_000_000, precision="bfloat16"),
 }
@@ -301,7 +301,11 @@ class PPO:
         self.stack = FrameStack(self.rows, self.obs_dim, cfg.frame_stack)
         self.counters = Counters()
         T, R, D = cfg.rollout_steps, self.rows, self.obs_dim * cfg.frame_stack
-        self.obs = torch.zeros((T, R, D))  # stacked grids
+        # The stacked grids. At bfloat16 they are stored as bfloat16: the networks' first layers, their only
+        # reader, round their input to bfloat16 under autocast anyway, so this is exact and halves the
+        # update's memory traffic (its minibatch gathers and casts cost as much as the 2 x 128 network).
+        obs_dtype = torch.bfloat16 if cfg.precision == "bfloat16" else torch.float32
+        self.obs = torch.zeros((T, R, D), dtype=obs_dtype)
         self.actions = torch.zeros((T, R), dtype=torch.long)
         self.logprobs = torch.zeros((T, R))
         self.rewards = torch.zeros((T, R))
@@ -402,9 +406,10 @@ class PPO:
             order = torch.randperm(n, generator=self.generator)
             for start in range(0, n - mb + 1, mb):
                 idx = order[start : start + mb]
+                x = b_obs[idx]
                 with self._precision():
-                    logits = self.model.logits(b_obs[idx]).float()
-                    value = self.model.value(b_obs[idx]).float()
+                    logits = self.model.logits(x).float()
+                    value = self.model.value(x).float()
                 logp_all = torch.log_softmax(logits, -1)
                 logp = logp_all.gather(1, b_act[idx, None]).squeeze(1)
                 entropy = -(logp_all.exp() * logp_all).sum(-1).mean()

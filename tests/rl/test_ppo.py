@@ -1,5 +1,6 @@
 """PPO, frame stacking, checkpoints and policies (SPEC §5, §8)."""
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -53,16 +54,18 @@ def test_ppo_update_learns_a_contextual_bandit(precision):
     gen = torch.Generator().manual_seed(0)
     T, R = ppo.obs.shape[:2]
 
+    ppo.obs.copy_(torch.rand(ppo.obs.shape, generator=gen))
+    obs = ppo.obs.float()  # the stored grids, at the storage's precision
+
     def p_action_1() -> float:
         with torch.no_grad():
-            return torch.softmax(ppo.model.logits(ppo.obs.reshape(T * R, -1)), -1)[:, 1].mean().item()
+            return torch.softmax(ppo.model.logits(obs.reshape(T * R, -1)), -1)[:, 1].mean().item()
 
-    ppo.obs.copy_(torch.rand(ppo.obs.shape, generator=gen))
     before = p_action_1()
     for _ in range(15):
         with torch.no_grad():
-            logits = ppo.model.logits(ppo.obs)
-            ppo.values.copy_(ppo.model.value(ppo.obs))
+            logits = ppo.model.logits(obs)
+            ppo.values.copy_(ppo.model.value(obs))
         actions = torch.distributions.Categorical(logits=logits).sample()
         ppo.actions.copy_(actions)
         ppo.logprobs.copy_(torch.log_softmax(logits, -1).gather(-1, actions[..., None]).squeeze(-1))
@@ -71,6 +74,26 @@ def test_ppo_update_learns_a_contextual_bandit(precision):
         ppo.valid.fill_(True)
         ppo.update()
     assert before < 0.3 and p_action_1() > 0.9
+
+
+def test_bfloat16_storage_of_the_grids_is_exact():
+    # At bfloat16 the rollout stores its grids as bfloat16: the update must be the one it makes from the
+    # float32 grids, since autocast rounds the networks' input to bfloat16 anyway.
+    ppo = PPO(dataclasses.replace(TINY, precision="bfloat16"))
+    ppo.collect()
+    assert ppo.obs.dtype == torch.bfloat16 and ppo.obs.any()
+    model, optimizer = copy.deepcopy(ppo.model.state_dict()), copy.deepcopy(ppo.optimizer.state_dict())
+    generator = ppo.generator.get_state()
+    stats = [ppo.update()]
+    weights = [p.detach().clone() for p in ppo.model.parameters()]
+    ppo.model.load_state_dict(model)
+    ppo.optimizer.load_state_dict(optimizer)
+    ppo.generator.set_state(generator)
+    ppo.obs = ppo.obs.float()
+    stats.append(ppo.update())
+    assert stats[0] == stats[1]
+    for a, b in zip(weights, ppo.model.parameters(), strict=True):
+        torch.testing.assert_close(a, b.detach(), rtol=0, atol=0)
 
 
 def test_advantages_are_masked_and_cut_at_episode_ends():
