@@ -27,7 +27,8 @@ Figures:
 The run is single-threaded: ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS`` and ``OPENBLAS_NUM_THREADS`` are set to 1
 (unless already set) before numpy and torch are loaded, and ``torch.set_num_threads(1)`` is called. A peer
 that is not installed is reported as ``null``, with a note naming the extra that installs it
-(``pip install "marine_pz[bench]"``).
+(``pip install "marine_pz[bench]"``); a peer installed at a version without the timed environment (MPE2 1.2
+renamed ``simple_spread_v3``) is an error naming it, not a ``null``.
 """
 
 from __future__ import annotations
@@ -246,14 +247,26 @@ FIGURE_NAMES = tuple(f.name for f in FIGURES)
 
 
 def build_figure(figure: Figure, seed: int = 0) -> Stepper | None:
-    """Build one figure's stepper, or None (with a printed note) when it is a peer that is not installed."""
+    """Build one figure's stepper, or None (with a printed note) when it is a peer that is not installed.
+
+    Raises:
+        RuntimeError: a peer is installed but does not offer what the figure times (another major API, e.g.
+            MPE2 1.2, which renamed ``simple_spread_v3``): that is an error, not a ``null``.
+    """
     try:
         return figure.make(seed)
-    except ImportError as err:
+    except ModuleNotFoundError as err:
         if not figure.peer:
             raise
         print(f"{figure.name}: null ({err.name or err} not installed; {PEER_EXTRA} installs it)", flush=True)
         return None
+    except ImportError as err:
+        if not figure.peer:
+            raise
+        raise RuntimeError(
+            f"{figure.name}: {err.name or 'a peer'} is installed but cannot be used ({err}); "
+            f"{PEER_EXTRA} installs the versions this benchmark times"
+        ) from err
 
 
 def run_figures(figures: Sequence[Figure], seconds: float, rounds: int = 3, seed: int = 0) -> dict[str, float | None]:

@@ -77,3 +77,19 @@ def test_missing_peer_is_null_with_a_note() -> None:
     assert set(result) == {*peers, "machine"}
     assert all(result[peer] is None for peer in peers)
     assert proc.stdout.count('pip install "marine_pz[bench]"') == len(peers)
+
+
+def test_incompatible_peer_is_an_error_naming_it() -> None:
+    code = (
+        "import sys, types; sys.modules['mpe2'] = types.ModuleType('mpe2')\n"
+        "from marine_pz.bench import main\n"
+        "main(sys.argv[1:])"
+    )
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.run(
+        [sys.executable, "-c", code, "--json", "--seconds", "0.1", "--only", FIGURES[3]],
+        capture_output=True, text=True, env=env, timeout=TIMEOUT_S, check=False,
+    )  # fmt: skip
+    assert proc.returncode != 0
+    assert "mpe2 is installed but cannot be used" in proc.stderr
+    assert "simple_spread_v3" in proc.stderr
