@@ -255,14 +255,12 @@ def build_figure(figure: Figure, seed: int = 0) -> Stepper | None:
     """
     try:
         return figure.make(seed)
-    except ModuleNotFoundError as err:
-        if not figure.peer:
-            raise
-        print(f"{figure.name}: null ({err.name or err} not installed; {PEER_EXTRA} installs it)", flush=True)
-        return None
     except ImportError as err:
         if not figure.peer:
             raise
+        if isinstance(err, ModuleNotFoundError):
+            print(f"{figure.name}: null ({err.name or err} not installed; {PEER_EXTRA} installs it)", flush=True)
+            return None
         raise RuntimeError(
             f"{figure.name}: {err.name or 'a peer'} is installed but cannot be used ({err}); "
             f"{PEER_EXTRA} installs the versions this benchmark times"

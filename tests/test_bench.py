@@ -22,12 +22,17 @@ FIGURES = (
 TIMEOUT_S = 300
 
 
-def _run(*args: str) -> subprocess.CompletedProcess[str]:
-    """Run ``python -m marine_pz.bench ARGS`` on one thread and return the finished process."""
+def _spawn(*args: str) -> subprocess.CompletedProcess[str]:
+    """Run ``python ARGS`` on one thread and return the finished process, whatever its exit status."""
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    proc = subprocess.run(
+    return subprocess.run(
         [sys.executable, *args], capture_output=True, text=True, env=env, timeout=TIMEOUT_S, check=False
     )
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    """:func:`_spawn`, asserting that the process succeeded."""
+    proc = _spawn(*args)
     assert proc.returncode == 0, proc.stderr
     return proc
 
@@ -85,11 +90,7 @@ def test_incompatible_peer_is_an_error_naming_it() -> None:
         "from marine_pz.bench import main\n"
         "main(sys.argv[1:])"
     )
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    proc = subprocess.run(
-        [sys.executable, "-c", code, "--json", "--seconds", "0.1", "--only", FIGURES[3]],
-        capture_output=True, text=True, env=env, timeout=TIMEOUT_S, check=False,
-    )  # fmt: skip
+    proc = _spawn("-c", code, "--json", "--seconds", "0.1", "--only", FIGURES[3])
     assert proc.returncode != 0
     assert "mpe2 is installed but cannot be used" in proc.stderr
     assert "simple_spread_v3" in proc.stderr
