@@ -173,7 +173,16 @@ def print_table(results: list[dict], title: str) -> None:
     risk = [f"{_cell(r['at_risk']['colreg_compliance']).strip()} ({r['at_risk']['encounters']['total']})"
             for r in results]  # fmt: skip
     print(f"{'  at risk % (encounters)':<28}" + "".join(f"{c:>14}" for c in risk))
+    for side in ("port", "starboard"):
+        cells = [_side_cell(r, side) for r in results]
+        print(f"{'  head_on from ' + side + ' %':<28}" + "".join(f"{c:>14}" for c in cells))
     print(f"{'seconds':<28}" + "".join(_cell(r["seconds"]) for r in results))
+
+
+def _side_cell(part: dict, side: str) -> str:
+    """Head-on compliance and count for the encounters that started with the other ship on ``side``."""
+    split = part["head_on_by_side_at_start"][side]
+    return f"{_cell(split['compliance']).strip()} ({split['encounters']})"
 
 
 def print_shared(row: dict, title: str) -> None:
@@ -190,6 +199,8 @@ def print_shared(row: dict, title: str) -> None:
         for name in ("head_on", "give_way", "overtaking", "stand_on"):
             cell = f"{_cell(part['compliance_by_class'][name]).strip()} ({part['encounters'][name]})"
             print(f"{'  ' + name + ' % (encounters)':<32}{cell:>14}")
+        for side in ("port", "starboard"):
+            print(f"{'    head_on from ' + side + ' %':<32}{_side_cell(part, side):>14}")
     print(f"{'seconds':<32}{_cell(row['seconds'])}")
 
 

@@ -37,6 +37,11 @@ Definitions:
   distance). The classes of SPEC §6 do not ask for a risk of collision (a reciprocal course anywhere in the
   front half-plane is ``head_on``, even 100 m to starboard, where the ships pass starboard to starboard by
   themselves), so :func:`summarize_compliance` also reports the figures restricted to encounters at risk.
+- **Side at the start.** The relative bearing of the other ship from the own bow at the start step,
+  ``bearing_at_start``, and ``side_at_start`` (``"port"`` when it is negative, else ``"starboard"``).
+  :func:`summarize_compliance` splits the head-on figures by it: SPEC §6 makes a reciprocal course anywhere
+  in the front half-plane ``head_on``, and a ship that starts on the starboard bow only passes port to port
+  by crossing the other's bow.
 - **Heading change.** ``max |wrap180(ψ_own(t) − ψ_own(start))|`` over ``t ∈ [start, cpa]`` (deg).
 
 Verdicts, from the observer's point of view, with its class at the start:
@@ -131,6 +136,10 @@ class Encounter:
     """Last step of the encounter."""
     start_distance: float
     """Distance at the start (m)."""
+    bearing_at_start: float
+    """Relative bearing of the other ship from the own bow at the start (deg, starboard positive)."""
+    side_at_start: str
+    """``"port"`` (``bearing_at_start`` < 0) or ``"starboard"``."""
     dcpa_at_start: float
     """Closest distance the two would reach on the straight courses and speeds they had at the start (m)."""
     at_risk: bool
@@ -179,11 +188,13 @@ def _check_inputs(
     return traj, live, codes
 
 
-def _encounters(closed: ClosedEncounters, A: int, turn_max: float, risk: float) -> list[Encounter]:
-    """:class:`Encounter` records of the tracker's closed encounters."""
+def _encounters(
+    closed: ClosedEncounters, start_bearing: np.ndarray, A: int, turn_max: float, risk: float
+) -> list[Encounter]:
+    """:class:`Encounter` records of the tracker's closed encounters, with their bearings at the start."""
     out = []
     for k in range(len(closed)):
-        bearing, verdict = float(closed.bearing_at_cpa[k]), int(closed.verdict[k])
+        bearing, verdict, first = float(closed.bearing_at_cpa[k]), int(closed.verdict[k]), float(start_bearing[k])
         turn, dcpa, j = float(closed.heading_change[k]), float(closed.dcpa_at_start[k]), int(closed.other[k])
         out.append(
             Encounter(
@@ -196,6 +207,8 @@ def _encounters(closed: ClosedEncounters, A: int, turn_max: float, risk: float) 
                 cpa_step=int(closed.cpa_step[k]),
                 end_step=int(closed.end_step[k]),
                 start_distance=float(closed.start_distance[k]),
+                bearing_at_start=first,
+                side_at_start="port" if first < 0 else "starboard",
                 dcpa_at_start=dcpa,
                 at_risk=dcpa < risk,
                 cpa_distance=float(closed.cpa_distance[k]),
@@ -253,8 +266,19 @@ def judge_encounters(
     tracker = EncounterTracker(
         E, A, N, horizon=config.grid.horizon, jump=0.5 * config.world.arena_size, safe_distance=safe
     )
-    out = _encounters(track_records(tracker, traj, live, codes), A, compliance.stand_on_heading_change, risk)
+    closed = track_records(tracker, traj, live, codes)
+    turn_max = compliance.stand_on_heading_change
+    out = _encounters(closed, _bearings_at_start(traj, closed), A, turn_max, risk)
     return sorted(out, key=lambda e: (e.end_step, e.env, e.agent, e.other))
+
+
+def _bearings_at_start(trajectories: list[np.ndarray], closed: ClosedEncounters) -> np.ndarray:
+    """Relative bearing (deg) of the other ship from the own bow at each closed encounter's start step."""
+    states = np.stack(trajectories)  # (T, E, N, 4)
+    own = states[closed.start_step, closed.env, closed.agent]
+    other = states[closed.start_step, closed.env, closed.other]
+    dx, dy, rad = other[:, 0] - own[:, 0], other[:, 1] - own[:, 1], np.deg2rad(own[:, 2])
+    return np.degrees(np.arctan2(dx * np.cos(rad) - dy * np.sin(rad), dx * np.sin(rad) + dy * np.cos(rad)))
 
 
 def track_records(
@@ -300,7 +324,9 @@ def summarize_compliance(encounters: list[Encounter]) -> dict[str, Any]:
     ``compliance_by_class`` gives the same per class, and for ``stand_on`` the percentage of stand-on
     encounters in which the own ship kept its course (not part of the overall figure). A class without
     encounters (or no judged encounter at all) gives None. ``encounters`` counts each class, and ``total``
-    counts all four. ``at_risk`` holds the same three entries for the encounters at risk only.
+    counts all four. ``head_on_by_side_at_start`` splits the head-on encounters by the side the other
+    ship was on at the start: ``{"port": {"compliance": %, "encounters": n}, "starboard": {...}}``.
+    ``at_risk`` holds the same four entries for the encounters at risk only.
     """
     unknown = {e.colreg_class for e in encounters} - set(_REPORTED)
     if unknown:
@@ -317,8 +343,13 @@ def _rates(encounters: list[Encounter]) -> dict[str, Any]:
     rates["stand_on"] = _pct(sum(e.kept_course for e in by_class["stand_on"]), len(by_class["stand_on"]))
     counts = {name: len(by_class[name]) for name in _REPORTED}
     counts["total"] = len(encounters)
+    sides = {side: [e for e in by_class["head_on"] if e.side_at_start == side] for side in ("port", "starboard")}
     return {
         "colreg_compliance": _pct(sum(bool(e.compliant) for e in judged), len(judged)),
         "compliance_by_class": rates,
         "encounters": counts,
+        "head_on_by_side_at_start": {
+            side: {"compliance": _pct(sum(bool(e.compliant) for e in part), len(part)), "encounters": len(part)}
+            for side, part in sides.items()
+        },
     }

@@ -112,6 +112,20 @@ def test_head_on_starboard_to_starboard_violates():
     assert e.compliant is False
 
 
+def test_side_at_start_is_the_bearing_of_the_first_step():
+    # The other ship 30 m to port (resp. starboard) of the own track, 200 m ahead: the encounter starts at the
+    # first step within the 120 m horizon, the other still on that side, bearing atan2(∓30, ~116).
+    port = only(judge([straight(0, 0, 0, 3), straight(-30, 200, 180, 3)]), "head_on")
+    starboard = only(judge([straight(0, 0, 0, 3), straight(30, 200, 180, 3)]), "head_on")
+    for e, sign in ((port, -1), (starboard, 1)):
+        gap = 200 - 6 * e.start_step  # along-track distance at the start (both at 3 m/s)
+        assert e.bearing_at_start == pytest.approx(sign * math.degrees(math.atan2(30, gap)), abs=1e-9)
+    assert (port.side_at_start, port.compliant) == ("port", True)
+    assert (starboard.side_at_start, starboard.compliant) == ("starboard", False)
+    split = summarize_compliance([port, starboard])["head_on_by_side_at_start"]
+    assert split == {"port": {"compliance": 100.0, "encounters": 1}, "starboard": {"compliance": 0.0, "encounters": 1}}
+
+
 def test_head_on_turn_to_starboard_passes_port_to_port():
     # Dead ahead on reciprocal courses; the own ship alters 30° to starboard once the encounter started.
     own = turning(0, 0, 0, 3, start=25, rate=5, total=30)
@@ -283,10 +297,10 @@ def test_input_validation():
 
 
 # ---------------------------------------------------------------- summary and config
-def enc(cls: str, compliant: bool | None, kept: bool = True, risk: bool = True) -> Encounter:
-    dcpa = 10.0 if risk else 60.0
-    return Encounter(0, 0, 1, False, cls, 0, 5, 9, 100.0, dcpa, risk, 30.0, -90.0, "port", False, False, 0.0, kept,
-                     compliant)  # fmt: skip
+def enc(cls: str, compliant: bool | None, kept: bool = True, risk: bool = True, side: str = "port") -> Encounter:
+    dcpa, start = (10.0 if risk else 60.0), (-20.0 if side == "port" else 20.0)
+    return Encounter(0, 0, 1, False, cls, 0, 5, 9, 100.0, start, side, dcpa, risk, 30.0, -90.0, "port", False, False,
+                     0.0, kept, compliant)  # fmt: skip
 
 
 def test_summarize_compliance_mixed():
@@ -308,7 +322,20 @@ def test_summarize_compliance_mixed():
         {"head_on": 50.0, "give_way": 100 * 2 / 3, "overtaking": 100.0, "stand_on": 25.0}
     )
     assert s["encounters"] == {"head_on": 2, "give_way": 3, "overtaking": 1, "stand_on": 4, "total": 10}
-    assert s["at_risk"] == {k: s[k] for k in ("colreg_compliance", "compliance_by_class", "encounters")}
+    assert s["head_on_by_side_at_start"] == {"port": {"compliance": 50.0, "encounters": 2},
+                                             "starboard": {"compliance": None, "encounters": 0}}  # fmt: skip
+    keys = ("colreg_compliance", "compliance_by_class", "encounters", "head_on_by_side_at_start")
+    assert s["at_risk"] == {k: s[k] for k in keys}
+
+
+def test_head_on_split_by_side_at_start():
+    starboard = {"side": "starboard"}
+    encounters = [enc("head_on", True), enc("head_on", False, **starboard),
+                  enc("head_on", False, risk=False, **starboard), enc("give_way", False, **starboard)]  # fmt: skip
+    s = summarize_compliance(encounters)
+    assert s["head_on_by_side_at_start"] == {"port": {"compliance": 100.0, "encounters": 1},
+                                             "starboard": {"compliance": 0.0, "encounters": 2}}  # fmt: skip
+    assert s["at_risk"]["head_on_by_side_at_start"]["starboard"] == {"compliance": 0.0, "encounters": 1}
 
 
 def test_summarize_compliance_at_risk_keeps_only_encounters_at_risk():

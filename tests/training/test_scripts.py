@@ -164,7 +164,9 @@ def test_evaluate_shared_json(shared, n_agents):
     assert total == pytest.approx(100.0)
     assert set(r["compliance_by_class"]) == {"head_on", "give_way", "overtaking", "stand_on"}
     assert r["encounters"]["total"] == sum(r["encounters"][k] for k in r["compliance_by_class"])
-    assert "COLREG compliance %" in proc.stdout and "ship-ship collision %" in proc.stdout
+    split = r["head_on_by_side_at_start"]
+    assert split["port"]["encounters"] + split["starboard"]["encounters"] == r["encounters"]["head_on"]
+    assert "COLREG compliance %" in proc.stdout and "head_on from starboard %" in proc.stdout
 
 
 def test_evaluate_single_among_policy_movers(shared):
