@@ -159,6 +159,11 @@ def _cell(value) -> str:
     return f"{text:>14}"
 
 
+def _with_count(value, count: int) -> str:
+    """A percentage and, in parentheses, the number of encounters it is over."""
+    return f"{_cell(value).strip()} ({count})"
+
+
 def print_table(results: list[dict], title: str) -> None:
     """The paper's rows, one column per density, then the COLREG compliance."""
     print(title)
@@ -168,10 +173,9 @@ def print_table(results: list[dict], title: str) -> None:
     for key, label in [*ROWS, ("colreg_compliance", "COLREG compliance %")]:
         print(f"{label:<28}" + "".join(_cell(r[key]) for r in results))
     for name in ("head_on", "give_way", "overtaking", "stand_on"):
-        cells = [f"{_cell(r['compliance_by_class'][name]).strip()} ({r['encounters'][name]})" for r in results]
+        cells = [_with_count(r["compliance_by_class"][name], r["encounters"][name]) for r in results]
         print(f"{'  ' + name + ' % (encounters)':<28}" + "".join(f"{c:>14}" for c in cells))
-    risk = [f"{_cell(r['at_risk']['colreg_compliance']).strip()} ({r['at_risk']['encounters']['total']})"
-            for r in results]  # fmt: skip
+    risk = [_with_count(r["at_risk"]["colreg_compliance"], r["at_risk"]["encounters"]["total"]) for r in results]
     print(f"{'  at risk % (encounters)':<28}" + "".join(f"{c:>14}" for c in risk))
     for side in ("port", "starboard"):
         cells = [_side_cell(r, side) for r in results]
@@ -182,7 +186,7 @@ def print_table(results: list[dict], title: str) -> None:
 def _side_cell(part: dict, side: str) -> str:
     """Head-on compliance and count for the encounters that started with the other ship on ``side``."""
     split = part["head_on_by_side_at_start"][side]
-    return f"{_cell(split['compliance']).strip()} ({split['encounters']})"
+    return _with_count(split["compliance"], split["encounters"])
 
 
 def print_shared(row: dict, title: str) -> None:
@@ -197,7 +201,7 @@ def print_shared(row: dict, title: str) -> None:
     for label, part in (("COLREG compliance %", row), ("COLREG compliance at risk %", row["at_risk"])):
         print(f"{label:<32}{_cell(part['colreg_compliance'])}")
         for name in ("head_on", "give_way", "overtaking", "stand_on"):
-            cell = f"{_cell(part['compliance_by_class'][name]).strip()} ({part['encounters'][name]})"
+            cell = _with_count(part["compliance_by_class"][name], part["encounters"][name])
             print(f"{'  ' + name + ' % (encounters)':<32}{cell:>14}")
         for side in ("port", "starboard"):
             print(f"{'    head_on from ' + side + ' %':<32}{_side_cell(part, side):>14}")
