@@ -40,6 +40,7 @@ class ClosedEncounters:
     cpa_step: np.ndarray
     end_step: np.ndarray
     start_distance: np.ndarray
+    bearing_at_start: np.ndarray
     dcpa_at_start: np.ndarray
     cpa_distance: np.ndarray
     bearing_at_cpa: np.ndarray
@@ -59,8 +60,9 @@ class ClosedEncounters:
         )
 
 
-_RUNNING = ("active", "code", "start", "start_d", "dcpa", "start_heading", "min_d", "min_t", "bearing", "turn_run",
-            "turn_at_min", "ahead", "astern", "judged", "penalised", "prev_lx", "prev_ly", "prev_xy")  # fmt: skip
+_RUNNING = ("active", "code", "start", "start_d", "start_bearing", "dcpa", "start_heading", "min_d", "min_t",
+            "bearing", "turn_run", "turn_at_min", "ahead", "astern", "judged", "penalised", "prev_lx", "prev_ly",
+            "prev_xy")  # fmt: skip
 _KINDS = {"active": bool, "code": np.int64, "start": np.int64, "min_t": np.int64, "ahead": bool, "astern": bool,
           "judged": bool, "penalised": bool}  # fmt: skip
 
@@ -107,6 +109,9 @@ class EncounterTracker:
         return {**{name: getattr(self, name).copy() for name in _RUNNING}, "t": np.array(self.t)}
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        missing = [name for name in (*_RUNNING, "t") if name not in state]
+        if missing:
+            raise ValueError(f"encounter state lacks {', '.join(missing)} (saved by an older marine_pz?)")
         for name in _RUNNING:
             current, value = getattr(self, name), np.asarray(state[name])
             if value.shape != current.shape:
@@ -206,6 +211,7 @@ class EncounterTracker:
         self.code = np.where(new, codes, self.code)
         self.start = np.where(new, t, self.start)
         self.start_d = np.where(new, g["dist"], self.start_d)
+        self.start_bearing = np.where(new, g["bearing"], self.start_bearing)
         self.dcpa = np.where(new, g["dcpa"], self.dcpa)
         self.start_heading = np.where(new, g["own_heading"], self.start_heading)
         self.min_d = np.where(new, g["dist"], self.min_d)
@@ -236,8 +242,9 @@ class EncounterTracker:
         out = ClosedEncounters(
             env=e, agent=a, other=j, code=code, start_step=self.start[mask], cpa_step=self.min_t[mask],
             end_step=np.full(e.size, end, dtype=np.int64), start_distance=self.start_d[mask],
-            dcpa_at_start=self.dcpa[mask], cpa_distance=min_d, bearing_at_cpa=bearing, crossed_ahead=ahead,
-            crossed_astern=self.astern[mask], heading_change=self.turn_at_min[mask], verdict=verdict,
+            bearing_at_start=self.start_bearing[mask], dcpa_at_start=self.dcpa[mask], cpa_distance=min_d,
+            bearing_at_cpa=bearing, crossed_ahead=ahead, crossed_astern=self.astern[mask],
+            heading_change=self.turn_at_min[mask], verdict=verdict,
         )  # fmt: skip
         return out
 

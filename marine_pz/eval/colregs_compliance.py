@@ -188,13 +188,12 @@ def _check_inputs(
     return traj, live, codes
 
 
-def _encounters(
-    closed: ClosedEncounters, start_bearing: np.ndarray, A: int, turn_max: float, risk: float
-) -> list[Encounter]:
-    """:class:`Encounter` records of the tracker's closed encounters, with their bearings at the start."""
+def _encounters(closed: ClosedEncounters, A: int, turn_max: float, risk: float) -> list[Encounter]:
+    """:class:`Encounter` records of the tracker's closed encounters."""
     out = []
     for k in range(len(closed)):
-        bearing, verdict, first = float(closed.bearing_at_cpa[k]), int(closed.verdict[k]), float(start_bearing[k])
+        bearing, first = float(closed.bearing_at_cpa[k]), float(closed.bearing_at_start[k])
+        verdict = int(closed.verdict[k])
         turn, dcpa, j = float(closed.heading_change[k]), float(closed.dcpa_at_start[k]), int(closed.other[k])
         out.append(
             Encounter(
@@ -268,17 +267,8 @@ def judge_encounters(
     )
     closed = track_records(tracker, traj, live, codes)
     turn_max = compliance.stand_on_heading_change
-    out = _encounters(closed, _bearings_at_start(traj, closed), A, turn_max, risk)
+    out = _encounters(closed, A, turn_max, risk)
     return sorted(out, key=lambda e: (e.end_step, e.env, e.agent, e.other))
-
-
-def _bearings_at_start(trajectories: list[np.ndarray], closed: ClosedEncounters) -> np.ndarray:
-    """Relative bearing (deg) of the other ship from the own bow at each closed encounter's start step."""
-    states = np.stack(trajectories)  # (T, E, N, 4)
-    own = states[closed.start_step, closed.env, closed.agent]
-    other = states[closed.start_step, closed.env, closed.other]
-    dx, dy, rad = other[:, 0] - own[:, 0], other[:, 1] - own[:, 1], np.deg2rad(own[:, 2])
-    return np.degrees(np.arctan2(dx * np.cos(rad) - dy * np.sin(rad), dx * np.sin(rad) + dy * np.cos(rad)))
 
 
 def track_records(

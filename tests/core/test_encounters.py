@@ -159,3 +159,11 @@ def test_tracker_state_shapes_are_checked():
     state["min_d"] = np.zeros((2, 1, 4))
     with pytest.raises(ValueError, match="min_d"):
         t.load_state_dict(state)
+
+
+def test_tracker_state_missing_an_array_is_named():
+    t = EncounterTracker(2, 1, 3, horizon=120.0, jump=175.0, safe_distance=26.0)
+    state = t.state_dict()
+    del state["start_bearing"]  # as saved before the bearing at the start was tracked
+    with pytest.raises(ValueError, match="lacks start_bearing"):
+        t.load_state_dict(state)
