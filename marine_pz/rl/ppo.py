@@ -203,23 +203,26 @@ PRESETS: dict[str, PPOConfig] = {
 SHARED_PRESETS: dict[str, PPOConfig] = {
     # Every ship a learner (training/shared_ppo.py): 4 agents and 3 static obstacles in the 350 m arena, the
     # paper's density 3 with the random movers replaced by learners. The algorithm is the single-learner
-    # `fast` preset with 2 × 256 hidden units at 5e-4 (the larger network learned faster per wall-clock second
-    # in our single-learner trials) on 128 environments × 4 agents × 32 steps (16,384 rows, of which the
-    # ships still at sea are the samples). float32 passes: the shipped shared policy was trained so (bfloat16 is
-    # a flag away, unmeasured here). An environment restarts when its last agent is done
-    # (auto_reset="env"): training then sees exactly the situations the evaluation plays (every ship starts
-    # together, the traffic thins out as ships arrive), and every episode draws new static obstacles; the
-    # finished ships' rows cost one forward pass each and are masked out of the update.
+    # `fast` preset with the shipped single learner's network and pace: 2 × 256 hidden units at 5e-4, bfloat16
+    # passes, 512 environments (the simulator costs per call, so more environments per step are cheaper per
+    # agent-step). 512 environments × 4 agents × 16 steps are 32,768 rows per update (of which the ships
+    # still at sea are the samples) in 8 minibatches of 4,096, the shipped single learner's minibatch; 60 M
+    # agent-steps take about 110 min here beside a second run. An environment restarts when its last agent
+    # is done (auto_reset="env"): training then sees exactly the situations the evaluation plays (every ship
+    # starts together, the traffic thins out as ships arrive), and every episode draws new static obstacles;
+    # the finished ships' rows cost one forward pass each and are masked out of the update.
     "fast": dataclasses.replace(
         PRESETS["fast"],
         n_agents=4,
         n_movers=0,
         n_static=3,
-        n_envs=128,
+        n_envs=512,
+        rollout_steps=16,
+        n_minibatches=8,
         hidden=(256, 256),
         learning_rate=5e-4,
-        total_steps=12_000_000,
-        precision="float32",
+        total_steps=60_000_000,
+        precision="bfloat16",
         out="runs/shared",
     ),
     # The paper's learner (SPEC §8) on the shared world: 100 environments × 4 agents × 75 steps ≈ 30,000 rows.
