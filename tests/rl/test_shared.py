@@ -63,7 +63,7 @@ def test_shared_rollout_samples_exactly_the_ships_at_sea():
     np.testing.assert_array_equal(ppo.valid.numpy(), alive)  # no finished ship sampled, no live one lost
     assert ppo.counters.global_step == int(alive.sum())
     # Every sample of a live ship has its grid in the stack; a finished ship's row is never used.
-    obs = ppo.obs.numpy()
+    obs = ppo.obs.float().numpy()  # stored as bfloat16 at the preset's precision
     assert (np.abs(obs[alive]).sum(-1) > 0).all()
     adv, _ = ppo.advantages()
     assert (adv.numpy()[~alive] == 0).all()
