@@ -206,11 +206,12 @@ SHARED_PRESETS: dict[str, PPOConfig] = {
     # `fast` preset with the shipped single learner's network and pace: 2 × 256 hidden units at 5e-4, bfloat16
     # passes, 512 environments (the simulator costs per call, so more environments per step are cheaper per
     # agent-step). 512 environments × 4 agents × 16 steps are 32,768 rows per update (of which the ships
-    # still at sea are the samples) in 8 minibatches of 4,096, the shipped single learner's minibatch; 60 M
-    # agent-steps take about 110 min here beside a second run. An environment restarts when its last agent
-    # is done (auto_reset="env"): training then sees exactly the situations the evaluation plays (every ship
-    # starts together, the traffic thins out as ships arrive), and every episode draws new static obstacles;
-    # the finished ships' rows cost one forward pass each and are masked out of the update.
+    # still at sea are the samples) in 8 minibatches of 4,096, the shipped single learner's minibatch; 55 M
+    # agent-steps (the shipped shared policy's budget) take about 2 h here beside a second run. An
+    # environment restarts when its last agent is done (auto_reset="env"): training then sees exactly the
+    # situations the evaluation plays (every ship starts together, the traffic thins out as ships arrive),
+    # and every episode draws new static obstacles; the finished ships' rows cost one forward pass each and
+    # are masked out of the update.
     "fast": dataclasses.replace(
         PRESETS["fast"],
         n_agents=4,
@@ -221,7 +222,7 @@ SHARED_PRESETS: dict[str, PPOConfig] = {
         n_minibatches=8,
         hidden=(256, 256),
         learning_rate=5e-4,
-        total_steps=60_000_000,
+        total_steps=55_000_000,
         precision="bfloat16",
         out="runs/shared",
     ),
