@@ -245,7 +245,7 @@ def build_grids(
     ey += dy * cos_h
     # A goal beyond the horizon is drawn at the relative objective, along its bearing.
     dist = np.hypot(ex[..., :1], ey[..., :1])
-    scale = np.where(dist > g.horizon, layout.relative_goal_distance / dist, np.float32(1.0))
+    scale = np.divide(layout.relative_goal_distance, dist, out=np.ones_like(dist), where=dist > g.horizon)
     ex[..., :1] *= scale
     ey[..., :1] *= scale
     mx, my = ex[..., 1 + S :], ey[..., 1 + S :]  # views: the ships

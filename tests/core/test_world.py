@@ -1,5 +1,7 @@
 """The batched simulator: spawning, movers, episode ends, determinism, auto-reset (SPEC §2-4, §9)."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -144,6 +146,16 @@ def test_finished_agents_leave_the_world():
     grid = w.observe()
     assert not grid[0, 0].any()
     assert (w.classes[0, 1, 0] == 0) and not w.in_horizon[0, 1, 0]
+
+
+def test_a_world_observed_before_its_first_reset_sees_nothing_and_warns_nothing():
+    # Every ship still sits at the origin on its own goal: no agent is alive, so every grid is empty, and the
+    # relative-goal scaling must not divide by the zero goal distance.
+    w = World(EnvConfig(), 3, rng=np.random.default_rng(0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        grids = w.observe()
+    assert grids.shape == (3, 1, 208) and not grids.any()
 
 
 def test_movers_wrap_to_the_opposite_edge():
