@@ -17,6 +17,11 @@ Every observed item contributes weighted points; a cell's value is the mean of t
   with the COLREG encoding on, a ``head_on`` target's rays use ``decay**i`` (centre),
   ``head_on_port_decay**i`` (its port side, ψ - cone) and ``head_on_starboard_decay**i`` (its starboard
   side, ψ + cone), and a ``give_way`` target's three rays ``give_way_decay**i``.
+
+In large batches (``COMPACT_MIN_PAIRS`` observer-target pairs or more; the break-even measured at 200-400)
+the builder first drops the pairs none of whose prediction points can come within the horizon, a test on
+each ray's closest approach: in the paper world over half of them, whose points would all have fallen in no
+cell. The grids are bit for bit those of all pairs (tested).
 """
 
 from __future__ import annotations
@@ -184,6 +189,47 @@ class GridLayout:
 
 
 _FAR = np.float32(1e6)  # where unseen points are moved, far beyond any horizon
+COMPACT_MIN_PAIRS = 256
+"""From this many (observer, target) pairs per call on, :func:`build_grids` draws the prediction points of
+only the pairs whose cone can reach the horizon (in the paper world over half of them cannot); below it the
+test costs more numpy calls than it saves."""
+
+
+def _pairs_in_reach(layout: GridLayout, mx: np.ndarray, my: np.ndarray, features: np.ndarray) -> np.ndarray:
+    """Flat indices of the (observer, target) pairs of which some prediction point may lie within the horizon.
+
+    Along each ray the points are ``m + t·v`` for t in [t_min, t_max] (``v`` the target's velocity turned by
+    the ray's offset), so the closest of them is at least as far as the segment's closest point to the
+    observer; a pair is dropped only when that distance exceeds the horizon by a metre, far more than the
+    float32 rounding of the points themselves.
+
+    Args:
+        layout: the grid layout.
+        mx, my: ``(E, A, M)`` float32 ego-frame target positions (unseen targets already moved far away).
+        features: ``(E, A, M, 3)`` float32, the velocities ``s·sin β``, ``s·cos β`` in columns 1 and 2.
+    """
+    vx, vy = features[..., 1].ravel(), features[..., 2].ravel()  # (Q,) over the Q pairs
+    mx, my = mx.ravel(), my.ravel()
+    along = mx * vx + my * vy  # m·v
+    across = mx * vy - my * vx  # m × v: turning v by an angle θ makes m·v = along·cos θ + across·sin θ
+    off = np.deg2rad(layout.ray_offsets).astype(np.float32)[:, None]
+    dots = np.cos(off) * along  # (3, Q): m·v of each ray
+    dots += np.sin(off) * across
+    speed2 = vx * vx
+    speed2 += vy * vy
+    np.maximum(speed2, np.float32(1e-12), out=speed2)
+    times = layout.prediction_times
+    t = dots / -speed2  # the time of each ray's closest approach, then clipped to the predictions' span
+    np.clip(t, np.float32(times[0]), np.float32(times[-1]), out=t)
+    d2 = t * speed2  # squared distance at t: |m|² + t·(2 m·v + t·s²)
+    d2 += dots
+    d2 += dots
+    d2 *= t
+    d2 += mx * mx + my * my
+    nearest = np.minimum(d2[0], d2[1], out=d2[0])
+    np.minimum(nearest, d2[2], out=nearest)
+    reach = np.float32(layout.config.grid.horizon + 1.0)
+    return np.flatnonzero(nearest <= reach * reach)
 
 
 def build_grids(
@@ -261,20 +307,27 @@ def build_grids(
     features = ws.features.reshape(E, A, M, 3)
     np.multiply(ship_speed, np.sin(beta), out=features[..., 1])
     np.multiply(ship_speed, np.cos(beta), out=features[..., 2])
-    basis = layout.prediction_basis
+    # Only the pairs whose cone can come within the horizon get their points; the others' would all fall
+    # in the dump bin. In small worlds the test costs more numpy calls than it saves.
+    pairs = _pairs_in_reach(layout, mx, my, features) if E * A * M >= COMPACT_MIN_PAIRS else slice(None)
+    picked = ws.features[pairs]  # (L, 3), L pairs kept (a view when all are)
+    L, R = len(picked), layout.prediction_basis.shape[2]  # R = 3·P points per pair
+    K = n0 + L * R
     for k, (flat, m) in enumerate(((ws.ex, mx), (ws.ey, my))):
-        features[..., 0] = m
-        np.matmul(ws.features, basis[k], out=flat[n0:].reshape(-1, basis.shape[2]))
-    weights = ws.weights  # float64, each weight plus ws.tally (see below)
-    ws.ray_weights_tallied.take(ship_class.ravel(), axis=0, out=weights[n0:].reshape(E * A * M, basis.shape[2]))
-    ex, ey = ws.ex, ws.ey
+        picked[:, 0] = m.ravel()[pairs]
+        np.matmul(picked, layout.prediction_basis[k], out=flat[n0:K].reshape(L, R))
+    weights = ws.weights[:K]  # float64, each weight plus ws.tally (see below)
+    ws.ray_weights_tallied.take(ship_class.ravel()[pairs], axis=0, out=weights[n0:].reshape(L, R))
 
-    layout._cell_index_into(ex, ey, ws.flat, ws.scratch)
-    ws.flat += ws.owner
+    flat = ws.flat[:K]
+    layout._cell_index_into(ws.ex[:K], ws.ey[:K], flat, ws.scratch.head(K))
+    flat[:n0] += ws.owner
+    predicted = flat[n0:].reshape(L, R)
+    predicted += ws.pair_owner[pairs][:, None]
     # One pass for both the sums and the counts: every point weighs w + T, T a power of two larger than
     # twice the most weights a cell can receive, so a cell's total is Σw + T·n with |Σw| <= n < T/2.
     bins = E * A * (C + 1)  # one dump bin per observer
-    total = np.bincount(ws.flat, weights=weights, minlength=bins)  # (E·A·(C+1),): contiguous, dump bins too
+    total = np.bincount(flat, weights=weights, minlength=bins)  # (E·A·(C+1),): contiguous, dump bins too
 
     # Walls: one weight in each cell whose centre lies outside the arena. A centre's world position,
     # relative to the arena's middle, is a linear map of (1, cx, cy): one small matrix product per axis.
@@ -316,6 +369,13 @@ class _Scratch:
         self.iu = np.empty(k, np.intp)
         self.within = np.empty(k, bool)
 
+    def head(self, k: int) -> _Scratch:
+        """The same buffers cut to their first ``k`` entries."""
+        view = object.__new__(_Scratch)
+        for name in ("u", "v", "r2", "iu", "within"):
+            setattr(view, name, getattr(self, name)[:k])
+        return view
+
 
 class _Workspace:
     """Buffers and shape-dependent constants of :func:`build_grids`, reused from step to step: fresh large
@@ -335,9 +395,8 @@ class _Workspace:
         self.flat = np.empty(K, np.int64)
         self.scratch = _Scratch(K)
         base = np.arange(E * A, dtype=np.int64).reshape(E, A, 1) * (C + 1)  # each observer's first bin
-        self.owner = np.concatenate(
-            [np.broadcast_to(base, (E, A, 1 + S + M)).ravel(), np.broadcast_to(base, (E, A, M * 3 * P)).ravel()]
-        )
+        self.owner = np.broadcast_to(base, (E, A, 1 + S + M)).ravel()  # of the single points
+        self.pair_owner = np.broadcast_to(base, (E, A, M)).ravel()  # of each (observer, target) pair
         single = np.concatenate(
             [np.full(k, w, np.float64) for k, w in ((1, g.goal_weight), (S, g.static_weight), (M, g.ship_weight))]
         )
