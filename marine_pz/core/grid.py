@@ -313,9 +313,9 @@ def build_grids(
     picked = ws.features[pairs]  # (L, 3), L pairs kept (a view when all are)
     L, R = len(picked), layout.prediction_basis.shape[2]  # R = 3·P points per pair
     K = n0 + L * R
-    for k, (flat, m) in enumerate(((ws.ex, mx), (ws.ey, my))):
+    for k, (points, m) in enumerate(((ws.ex, mx), (ws.ey, my))):
         picked[:, 0] = m.ravel()[pairs]
-        np.matmul(picked, layout.prediction_basis[k], out=flat[n0:K].reshape(L, R))
+        np.matmul(picked, layout.prediction_basis[k], out=points[n0:K].reshape(L, R))
     weights = ws.weights[:K]  # float64, each weight plus ws.tally (see below)
     ws.ray_weights_tallied.take(ship_class.ravel()[pairs], axis=0, out=weights[n0:].reshape(L, R))
 
