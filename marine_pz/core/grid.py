@@ -291,7 +291,8 @@ def build_grids(
     ey += dy * cos_h
     # A goal beyond the horizon is drawn at the relative objective, along its bearing.
     dist = np.hypot(ex[..., :1], ey[..., :1])
-    scale = np.divide(layout.relative_goal_distance, dist, out=np.ones_like(dist), where=dist > g.horizon)
+    far = np.maximum(dist, np.float32(g.horizon))  # never zero: a world before its first reset has dist 0
+    scale = np.where(dist > g.horizon, layout.relative_goal_distance / far, np.float32(1.0))
     ex[..., :1] *= scale
     ey[..., :1] *= scale
     mx, my = ex[..., 1 + S :], ey[..., 1 + S :]  # views: the ships
@@ -309,21 +310,29 @@ def build_grids(
     np.multiply(ship_speed, np.cos(beta), out=features[..., 2])
     # Only the pairs whose cone can come within the horizon get their points; the others' would all fall
     # in the dump bin. In small worlds the test costs more numpy calls than it saves.
-    pairs = _pairs_in_reach(layout, mx, my, features) if E * A * M >= COMPACT_MIN_PAIRS else slice(None)
-    picked = ws.features[pairs]  # (L, 3), L pairs kept (a view when all are)
-    L, R = len(picked), layout.prediction_basis.shape[2]  # R = 3·P points per pair
+    if E * A * M >= COMPACT_MIN_PAIRS:
+        pairs = _pairs_in_reach(layout, mx, my, features)
+        picked, classes, owners = ws.features[pairs], ship_class.ravel()[pairs], ws.pair_owner[pairs]
+        position, xs, ys = picked[:, 0], mx.ravel()[pairs], my.ravel()[pairs]
+    else:  # every pair, without a copy
+        picked, classes, owners = ws.features, ship_class.ravel(), None
+        position, xs, ys = features[..., 0], mx, my
+    L, R = len(picked), layout.prediction_basis.shape[2]  # L pairs drawn, R = 3·P points each
     K = n0 + L * R
-    for k, (points, m) in enumerate(((ws.ex, mx), (ws.ey, my))):
-        picked[:, 0] = m.ravel()[pairs]
+    for k, (points, m) in enumerate(((ws.ex, xs), (ws.ey, ys))):
+        position[...] = m
         np.matmul(picked, layout.prediction_basis[k], out=points[n0:K].reshape(L, R))
     weights = ws.weights[:K]  # float64, each weight plus ws.tally (see below)
-    ws.ray_weights_tallied.take(ship_class.ravel()[pairs], axis=0, out=weights[n0:].reshape(L, R))
+    ws.ray_weights_tallied.take(classes, axis=0, out=weights[n0:].reshape(L, R))
 
     flat = ws.flat[:K]
     layout._cell_index_into(ws.ex[:K], ws.ey[:K], flat, ws.scratch.head(K))
-    flat[:n0] += ws.owner
-    predicted = flat[n0:].reshape(L, R)
-    predicted += ws.pair_owner[pairs][:, None]
+    if owners is None:
+        flat += ws.owner_all
+    else:
+        flat[:n0] += ws.owner
+        predicted = flat[n0:].reshape(L, R)
+        predicted += owners[:, None]
     # One pass for both the sums and the counts: every point weighs w + T, T a power of two larger than
     # twice the most weights a cell can receive, so a cell's total is Σw + T·n with |Σw| <= n < T/2.
     bins = E * A * (C + 1)  # one dump bin per observer
@@ -370,7 +379,9 @@ class _Scratch:
         self.within = np.empty(k, bool)
 
     def head(self, k: int) -> _Scratch:
-        """The same buffers cut to their first ``k`` entries."""
+        """The same buffers cut to their first ``k`` entries (these buffers when that is all of them)."""
+        if k == len(self.u):
+            return self
         view = object.__new__(_Scratch)
         for name in ("u", "v", "r2", "iu", "within"):
             setattr(view, name, getattr(self, name)[:k])
@@ -397,6 +408,7 @@ class _Workspace:
         base = np.arange(E * A, dtype=np.int64).reshape(E, A, 1) * (C + 1)  # each observer's first bin
         self.owner = np.broadcast_to(base, (E, A, 1 + S + M)).ravel()  # of the single points
         self.pair_owner = np.broadcast_to(base, (E, A, M)).ravel()  # of each (observer, target) pair
+        self.owner_all = np.concatenate([self.owner, np.repeat(self.pair_owner, 3 * P)])  # of every point
         single = np.concatenate(
             [np.full(k, w, np.float64) for k, w in ((1, g.goal_weight), (S, g.static_weight), (M, g.ship_weight))]
         )
