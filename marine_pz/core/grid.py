@@ -72,6 +72,8 @@ class GridLayout:
     """The lookup shifted by one, index 0 being the dump: where :meth:`cell_index` sends far points."""
     relative_goal_distance: np.float32 = field(init=False)
     """Where a goal beyond the horizon is drawn (m)."""
+    ray_turn: np.ndarray = field(init=False)
+    """(2, 3, 1) float32 cos and sin of each ray's offset, for :func:`_pairs_in_reach`."""
     _workspaces: dict = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -88,6 +90,7 @@ class GridLayout:
             "centers_basis": centers_basis,
             "lookup_within": np.concatenate([[C], self.lookup]),
             "relative_goal_distance": np.float32(g.relative_goal_fraction * g.horizon),
+            "ray_turn": np.stack([np.cos(off), np.sin(off)]).astype(np.float32),
             "_workspaces": {},
         }
         for name, value in derived.items():
@@ -212,9 +215,9 @@ def _pairs_in_reach(layout: GridLayout, mx: np.ndarray, my: np.ndarray, features
     mx, my = mx.ravel(), my.ravel()
     along = mx * vx + my * vy  # m·v
     across = mx * vy - my * vx  # m × v: turning v by an angle θ makes m·v = along·cos θ + across·sin θ
-    off = np.deg2rad(layout.ray_offsets).astype(np.float32)[:, None]
-    dots = np.cos(off) * along  # (3, Q): m·v of each ray
-    dots += np.sin(off) * across
+    cos_off, sin_off = layout.ray_turn
+    dots = cos_off * along  # (3, Q): m·v of each ray
+    dots += sin_off * across
     speed2 = vx * vx
     speed2 += vy * vy
     np.maximum(speed2, np.float32(1e-12), out=speed2)
@@ -330,7 +333,7 @@ def build_grids(
     if owners is None:
         flat += ws.owner_all
     else:
-        flat[:n0] += ws.owner
+        flat[:n0] += ws.owner_all[:n0]
         predicted = flat[n0:].reshape(L, R)
         predicted += owners[:, None]
     # One pass for both the sums and the counts: every point weighs w + T, T a power of two larger than
@@ -406,9 +409,11 @@ class _Workspace:
         self.flat = np.empty(K, np.int64)
         self.scratch = _Scratch(K)
         base = np.arange(E * A, dtype=np.int64).reshape(E, A, 1) * (C + 1)  # each observer's first bin
-        self.owner = np.broadcast_to(base, (E, A, 1 + S + M)).ravel()  # of the single points
         self.pair_owner = np.broadcast_to(base, (E, A, M)).ravel()  # of each (observer, target) pair
-        self.owner_all = np.concatenate([self.owner, np.repeat(self.pair_owner, 3 * P)])  # of every point
+        # Of every point: the single points, then the pairs' predictions.
+        self.owner_all = np.concatenate(
+            [np.broadcast_to(base, (E, A, 1 + S + M)).ravel(), np.repeat(self.pair_owner, 3 * P)]
+        )
         single = np.concatenate(
             [np.full(k, w, np.float64) for k, w in ((1, g.goal_weight), (S, g.static_weight), (M, g.ship_weight))]
         )
