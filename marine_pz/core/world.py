@@ -127,18 +127,24 @@ class World:
         self.alive = np.zeros((E, A), dtype=bool)
         self.steps = np.zeros((E, A), dtype=np.int32)  # steps of each agent's current episode
         self.outcome = np.zeros((E, A), dtype=np.int8)  # final outcome of each agent's episode
-        self.classes = np.zeros((E, A, N), dtype=np.int8)  # COLREG code of each (agent, moving ship) pair
-        self.in_horizon = np.zeros((E, A, N), dtype=bool)
         self._eye = np.eye(A, N, dtype=bool)  # agent i is moving ship i
         self._not_self = ~self._eye
-        self._others = np.array([[j for j in range(N) if j != a] for a in range(A)], dtype=np.intp).reshape(A, N - 1)
+        # The (agent, other moving ship) pairs: agent a's k-th other ship is moving ship pair_others[a, k].
+        others = [[j for j in range(N) if j != a] for a in range(A)]
+        self.pair_others = np.array(others, dtype=np.intp).reshape(A, N - 1)
         self._rows = np.arange(A)[:, None]
+        self._pair_self = np.broadcast_to(self._rows, self.pair_others.shape).copy()  # the observer of each pair
+        # The last observation's COLREG code and horizon flag of each (agent, other moving ship) pair, in the
+        # pair order of ``pair_others``; ``classes`` and ``in_horizon`` spread them over (agent, moving ship).
+        self.pair_classes = np.zeros((E, A, N - 1), dtype=np.int8)
+        self.pair_in_horizon = np.zeros((E, A, N - 1), dtype=bool)
         self._moving = np.ones((E, N), dtype=bool)  # moving ships still in the world; [:, :A] = alive
         self._random_mover = self.mover_behavior == _RANDOM
         self._policy_cols = A + np.flatnonzero(self.mover_behavior == _POLICY)  # moving-ship index of each
         self._mover_others = np.array(
             [[j for j in range(N) if j != c] for c in self._policy_cols], dtype=np.intp
         ).reshape(P, N - 1)
+        self._mover_pair_self = np.broadcast_to(self._policy_cols[:, None], self._mover_others.shape).copy()
         ep = config.episode
         reward_of = np.zeros(len(OUTCOME_NAMES), dtype=np.float32)  # reward of each outcome code
         reward_of[[WALL, STATIC, SHIP]] = ep.collision_reward
@@ -406,12 +412,12 @@ class World:
             truncated=outcome == TIMEOUT,
             outcome=outcome,
             steps=self.steps.copy(),
-            env_done=~self.alive.any(axis=1),
+            env_done=~np.logical_or.reduce(self.alive, axis=1),
             colreg_violations=violations,
         )
-        if self.auto_reset == "env" and result.env_done.any():
+        if self.auto_reset == "env" and np.count_nonzero(result.env_done):
             self.reset(result.env_done)
-        elif self.auto_reset == "ship" and ended.any():
+        elif self.auto_reset == "ship" and np.count_nonzero(ended):
             self._respawn_agents(ended)
         return result
 
@@ -419,7 +425,7 @@ class World:
         """A mover that leaves the arena reappears at a random point of the opposite edge (paper §4.1)."""
         size, A = self.config.world.arena_size, self.n_agents
         mx, my = self.x[:, A:], self.y[:, A:]
-        if not ((mx < 0.0) | (mx > size) | (my < 0.0) | (my > size)).any():
+        if not np.count_nonzero((mx < 0.0) | (mx > size) | (my < 0.0) | (my > size)):
             return
         for coord, other in ((mx, my), (my, mx)):
             low, high = coord < 0.0, coord > size
@@ -464,9 +470,7 @@ class World:
 
     def _agent_codes(self) -> np.ndarray:
         """``(E, A, N)`` COLREG codes of every (agent, moving ship) pair, as :meth:`observe` keeps them."""
-        codes = np.zeros_like(self.classes)
-        codes[:, self._rows, self._others] = self._pair_codes(slice(0, self.n_agents), self._others, self.alive)[0]
-        return codes
+        return self._spread(self._pair_codes(self._pair_self, self.pair_others, self.alive)[0])
 
     def _ship_states(self) -> np.ndarray:
         """``(E, N, 4)`` x, y, heading, speed of the moving ships (the evaluation's trajectory records)."""
@@ -487,8 +491,9 @@ class World:
         outcome = np.where(self.steps >= self.config.episode.max_steps, TIMEOUT, RUNNING)
         goal = (ax[..., 0] - self.goal_x) ** 2 + (ay[..., 0] - self.goal_y) ** 2 <= w.goal_radius**2
         outcome = np.where(goal, GOAL, outcome)
-        outcome = np.where(near[:, :, S:].any(axis=-1), SHIP, outcome)
-        outcome = np.where(near[:, :, :S].any(axis=-1), STATIC, outcome)
+        any_of = np.logical_or.reduce
+        outcome = np.where(any_of(near[:, :, S:], axis=-1), SHIP, outcome)
+        outcome = np.where(any_of(near[:, :, :S], axis=-1), STATIC, outcome)
         wall = np.maximum(np.abs(ax[..., 0] - half), np.abs(ay[..., 0] - half)) > half
         outcome = np.where(wall, WALL, outcome)
         return np.where(alive, outcome, RUNNING).astype(np.int8)
@@ -500,11 +505,30 @@ class World:
         Returns:
             ``(E, A, C)`` float32 grids (all zero for finished agents).
         """
-        A, rows, others = self.n_agents, self._rows, self._others
-        grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, self.alive)
-        self.classes[:, rows, others] = codes
-        self.in_horizon[:, rows, others] = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
+        A, others = self.n_agents, self.pair_others
+        grids, codes, visible, dx, dy = self._grids_of(
+            slice(0, A), self._pair_self, others, self.goal_x, self.goal_y, self.alive
+        )  # fmt: skip
+        self.pair_classes = codes
+        self.pair_in_horizon = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
         return grids
+
+    @property
+    def classes(self) -> np.ndarray:
+        """``(E, A, N)`` int8 COLREG code of each (agent, moving ship) pair at the last :meth:`observe`
+        (``NONE`` for the agent itself and for ships it does not see); a new array."""
+        return self._spread(self.pair_classes)
+
+    @property
+    def in_horizon(self) -> np.ndarray:
+        """``(E, A, N)`` bool, each agent sees that moving ship within its horizon (last :meth:`observe`)."""
+        return self._spread(self.pair_in_horizon)
+
+    def _spread(self, pairs: np.ndarray) -> np.ndarray:
+        """An ``(E, A, N - 1)`` array in ``pair_others`` pair order as ``(E, A, N)``, zero on each agent itself."""
+        out = np.zeros((self.n_envs, self.n_agents, self.n_agents + self.n_movers), dtype=pairs.dtype)
+        out[:, self._rows, self.pair_others] = pairs
+        return out
 
     def observe_movers(self) -> np.ndarray:
         """The collision grid of every ``policy`` mover, as an agent would see it (goal, walls, obstacles,
@@ -514,17 +538,19 @@ class World:
             ``(E, P)`` float32 grids, P the number of policy movers (mover order).
         """
         active = np.ones((self.n_envs, self.n_policy_movers), dtype=bool)  # a mover never leaves the world
-        return self._grids_of(self._policy_cols, self._mover_others, self.mover_goal_x, self.mover_goal_y, active)[0]
+        others, goal_x, goal_y = self._mover_others, self.mover_goal_x, self.mover_goal_y
+        return self._grids_of(self._policy_cols, self._mover_pair_self, others, goal_x, goal_y, active)[0]
 
-    def _grids_of(self, cols, others: np.ndarray, goal_x: np.ndarray, goal_y: np.ndarray, active: np.ndarray):
+    def _grids_of(self, cols, pair_self: np.ndarray, others: np.ndarray, goal_x, goal_y, active: np.ndarray):
         """Grids of the observers at moving-ship indices ``cols`` (a slice or an index array), each seeing the
-        moving ships ``others[i]`` (every moving ship but itself) still in the world.
+        moving ships ``others[i]`` (every moving ship but itself) still in the world; ``pair_self[i, k]`` is
+        observer i's own index (``others``' shape).
 
         Returns:
             ``(grids, codes, visible, dx, dy)``: the ``(E, O, C)`` grids, and per (observer, target) pair the
             COLREG code (NONE where not visible), the visibility and the world-frame offset of the target.
         """
-        codes, visible, dx, dy, targets = self._pair_codes(cols, others, active)
+        codes, visible, dx, dy, targets = self._pair_codes(pair_self, others, active)
         grids = build_grids(
             self.layout,
             own_x=self.x[:, cols],
@@ -544,8 +570,9 @@ class World:
         )
         return grids, codes, visible, dx, dy
 
-    def _pair_codes(self, cols, others: np.ndarray, active: np.ndarray):
-        """COLREG codes of the observers at ``cols`` towards the ships ``others`` (see :meth:`_grids_of`).
+    def _pair_codes(self, pair_self: np.ndarray, others: np.ndarray, active: np.ndarray):
+        """COLREG codes of each observer ``pair_self[i, k]`` towards the ship ``others[i, k]`` (see
+        :meth:`_grids_of`).
 
         Returns:
             ``(codes, visible, dx, dy, targets)``: per (observer, target) pair the int8 code (NONE where not
@@ -555,14 +582,13 @@ class World:
         cfg = self.config
         moving = self._moving
         moving[:, : self.n_agents] = self.alive
-        tx, ty, heading, speed = self.x[:, others], self.y[:, others], self.heading[:, others], self.speed[:, others]
+        targets = tx, ty, heading, speed = tuple(a[:, others] for a in (self.x, self.y, self.heading, self.speed))
         visible = moving[:, others] & active[..., None]
-        dx, dy = tx - self.x[:, cols, None], ty - self.y[:, cols, None]
+        dx, dy = tx - self.x[:, pair_self], ty - self.y[:, pair_self]
         codes = colregs.classify_batch(
-            dx, dy, self.heading[:, cols, None], self.speed[:, cols, None], heading, speed, cfg.colreg,
-            cfg.grid.horizon,
+            dx, dy, self.heading[:, pair_self], self.speed[:, pair_self], heading, speed, cfg.colreg, cfg.grid.horizon
         )  # fmt: skip
-        return np.where(visible, codes, colregs.NONE).astype(np.int8), visible, dx, dy, (tx, ty, heading, speed)
+        return np.where(visible, codes, colregs.NONE).astype(np.int8), visible, dx, dy, targets
 
     @property
     def ship_names(self) -> tuple[str, ...]:
@@ -579,7 +605,7 @@ def _check_actions(actions: np.ndarray, shape: tuple[int, ...], name: str) -> np
         if not np.array_equal(as_int, arr):
             raise ValueError(f"{name} must be integers in [0, 5), got {arr.ravel()[:8]}")
         arr = as_int
-    if arr.size and (arr.min() < 0 or arr.max() >= 5):
-        bad = arr[(arr < 0) | (arr >= 5)]
-        raise ValueError(f"{name} must be integers in [0, 5), got {bad.ravel()[:8].tolist()}")
+    out_of_range = (arr < 0) | (arr >= 5)
+    if np.count_nonzero(out_of_range):
+        raise ValueError(f"{name} must be integers in [0, 5), got {arr[out_of_range].ravel()[:8].tolist()}")
     return arr

@@ -201,6 +201,8 @@ class MarineParallelEnv(ParallelEnv):
         self.possible_agents = list(self.world.agent_names)
         self.agents: list[str] = []
         self._index = {name: i for i, name in enumerate(self.possible_agents)}
+        names = self.world.ship_names
+        self._other_names = [[names[j] for j in row] for row in self.world.pair_others.tolist()]  # pair order
         n_cells = self.world.layout.n_cells
         self._obs_space = spaces.Box(-1.0, 1.0, (n_cells,), np.float32)
         self._act_space = spaces.Discrete(5)
@@ -241,22 +243,20 @@ class MarineParallelEnv(ParallelEnv):
     def step(self, actions: dict[str, Any]):
         if not self.agents:
             raise RuntimeError("step() called with no live agent: call reset() first")
-        for agent in actions:
-            self._check_agent(agent)
-            if agent not in self.agents:
-                raise ValueError(f"agent {agent!r} has already finished its episode; it takes no action")
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(f"no action for live agent(s) {missing}")
-        act = np.zeros((1, len(self.possible_agents)), dtype=np.int64)
+        acting = self.agents
+        if len(actions) != len(acting) or not all(a in actions for a in acting):
+            self._refuse(actions)
+        index, values = self._index, [0] * len(self.possible_agents)
         for agent, action in actions.items():
-            act[0, self._index[agent]] = _action_value(agent, action)
+            # A plain int in range is taken as it is; anything else is checked (and refused) by _action_value.
+            values[index[agent]] = action if type(action) is int and 0 <= action < 5 else _action_value(agent, action)
+        act = np.array([values], dtype=np.int64)
         result = self.world.step(act, self._movers(self.world) if self._movers is not None else None)
         self._grids = self.world.observe()
-        acting = self.agents
-        obs = {a: self._grids[0, self._index[a]] for a in acting}  # views of this step's fresh grids
+        grids = self._grids[0]
+        idx = [index[a] for a in acting]
+        obs = {a: grids[i] for a, i in zip(acting, idx, strict=True)}  # views of this step's fresh grids
         reward, term, trunc = result.reward[0].tolist(), result.terminated[0].tolist(), result.truncated[0].tolist()
-        idx = [self._index[a] for a in acting]
         rewards = {a: reward[i] for a, i in zip(acting, idx, strict=True)}
         terminations = {a: term[i] for a, i in zip(acting, idx, strict=True)}
         truncations = {a: trunc[i] for a, i in zip(acting, idx, strict=True)}
@@ -267,12 +267,20 @@ class MarineParallelEnv(ParallelEnv):
             self.render()
         return obs, rewards, terminations, truncations, infos
 
+    def _refuse(self, actions: dict[str, Any]) -> None:
+        """Raise the ValueError naming what is wrong with the agents of ``actions`` (not the live agents)."""
+        for agent in actions:
+            self._check_agent(agent)
+            if agent not in self.agents:
+                raise ValueError(f"agent {agent!r} has already finished its episode; it takes no action")
+        missing = [a for a in self.agents if a not in actions]
+        raise ValueError(f"no action for live agent(s) {missing}")
+
     def _infos(self, agents: list[str]) -> dict[str, dict[str, Any]]:
         w = self.world
-        names = w.ship_names
         x, y, heading, speed, rudder = (a[0].tolist() for a in (w.x, w.y, w.heading, w.speed, w.rudder))
-        steps, outcome, classes = w.steps[0].tolist(), w.outcome[0].tolist(), w.classes[0].tolist()
-        seen = w.in_horizon[0].tolist()
+        steps, outcome = w.steps[0].tolist(), w.outcome[0].tolist()
+        classes, seen, others = w.pair_classes[0].tolist(), w.pair_in_horizon[0].tolist(), self._other_names
         infos = {}
         for a in agents:
             i = self._index[a]
@@ -284,7 +292,7 @@ class MarineParallelEnv(ParallelEnv):
                 "rudder": rudder[i],
                 "steps": steps[i],
                 "outcome": OUTCOME_NAMES[outcome[i]],
-                "colregs": {names[j]: CLASS_NAMES[c] for j, c in enumerate(classes[i]) if seen[i][j]},
+                "colregs": {n: CLASS_NAMES[c] for n, c, v in zip(others[i], classes[i], seen[i], strict=True) if v},
             }
         return infos
 
