@@ -133,7 +133,6 @@ class World:
         others = [[j for j in range(N) if j != a] for a in range(A)]
         self.pair_others = np.array(others, dtype=np.intp).reshape(A, N - 1)
         self._rows = np.arange(A)[:, None]
-        self._pair_self = np.broadcast_to(self._rows, self.pair_others.shape).copy()  # the observer of each pair
         # The last observation's COLREG code and horizon flag of each (agent, other moving ship) pair, in the
         # pair order of ``pair_others``; ``classes`` and ``in_horizon`` spread them over (agent, moving ship).
         self.pair_classes = np.zeros((E, A, N - 1), dtype=np.int8)
@@ -144,7 +143,6 @@ class World:
         self._mover_others = np.array(
             [[j for j in range(N) if j != c] for c in self._policy_cols], dtype=np.intp
         ).reshape(P, N - 1)
-        self._mover_pair_self = np.broadcast_to(self._policy_cols[:, None], self._mover_others.shape).copy()
         ep = config.episode
         reward_of = np.zeros(len(OUTCOME_NAMES), dtype=np.float32)  # reward of each outcome code
         reward_of[[WALL, STATIC, SHIP]] = ep.collision_reward
@@ -470,7 +468,7 @@ class World:
 
     def _agent_codes(self) -> np.ndarray:
         """``(E, A, N)`` COLREG codes of every (agent, moving ship) pair, as :meth:`observe` keeps them."""
-        return self._spread(self._pair_codes(self._pair_self, self.pair_others, self.alive)[0])
+        return self._spread(self._pair_codes(slice(0, self.n_agents), self.pair_others, self.alive)[0])
 
     def _ship_states(self) -> np.ndarray:
         """``(E, N, 4)`` x, y, heading, speed of the moving ships (the evaluation's trajectory records)."""
@@ -506,9 +504,7 @@ class World:
             ``(E, A, C)`` float32 grids (all zero for finished agents).
         """
         A, others = self.n_agents, self.pair_others
-        grids, codes, visible, dx, dy = self._grids_of(
-            slice(0, A), self._pair_self, others, self.goal_x, self.goal_y, self.alive
-        )  # fmt: skip
+        grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, self.alive)
         self.pair_classes = codes
         self.pair_in_horizon = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
         return grids
@@ -539,18 +535,17 @@ class World:
         """
         active = np.ones((self.n_envs, self.n_policy_movers), dtype=bool)  # a mover never leaves the world
         others, goal_x, goal_y = self._mover_others, self.mover_goal_x, self.mover_goal_y
-        return self._grids_of(self._policy_cols, self._mover_pair_self, others, goal_x, goal_y, active)[0]
+        return self._grids_of(self._policy_cols, others, goal_x, goal_y, active)[0]
 
-    def _grids_of(self, cols, pair_self: np.ndarray, others: np.ndarray, goal_x, goal_y, active: np.ndarray):
+    def _grids_of(self, cols, others: np.ndarray, goal_x: np.ndarray, goal_y: np.ndarray, active: np.ndarray):
         """Grids of the observers at moving-ship indices ``cols`` (a slice or an index array), each seeing the
-        moving ships ``others[i]`` (every moving ship but itself) still in the world; ``pair_self[i, k]`` is
-        observer i's own index (``others``' shape).
+        moving ships ``others[i]`` (every moving ship but itself) still in the world.
 
         Returns:
             ``(grids, codes, visible, dx, dy)``: the ``(E, O, C)`` grids, and per (observer, target) pair the
             COLREG code (NONE where not visible), the visibility and the world-frame offset of the target.
         """
-        codes, visible, dx, dy, targets = self._pair_codes(pair_self, others, active)
+        codes, visible, dx, dy, targets = self._pair_codes(cols, others, active)
         grids = build_grids(
             self.layout,
             own_x=self.x[:, cols],
@@ -570,9 +565,8 @@ class World:
         )
         return grids, codes, visible, dx, dy
 
-    def _pair_codes(self, pair_self: np.ndarray, others: np.ndarray, active: np.ndarray):
-        """COLREG codes of each observer ``pair_self[i, k]`` towards the ship ``others[i, k]`` (see
-        :meth:`_grids_of`).
+    def _pair_codes(self, cols, others: np.ndarray, active: np.ndarray):
+        """COLREG codes of the observers at ``cols`` towards the ships ``others`` (see :meth:`_grids_of`).
 
         Returns:
             ``(codes, visible, dx, dy, targets)``: per (observer, target) pair the int8 code (NONE where not
@@ -582,13 +576,15 @@ class World:
         cfg = self.config
         moving = self._moving
         moving[:, : self.n_agents] = self.alive
-        targets = tx, ty, heading, speed = tuple(a[:, others] for a in (self.x, self.y, self.heading, self.speed))
+        tx, ty, heading, speed = self.x[:, others], self.y[:, others], self.heading[:, others], self.speed[:, others]
         visible = moving[:, others] & active[..., None]
-        dx, dy = tx - self.x[:, pair_self], ty - self.y[:, pair_self]
+        dx, dy = tx - self.x[:, cols, None], ty - self.y[:, cols, None]
+        # The observer's heading and speed broadcast over its targets: its trigonometry once per observer.
         codes = colregs.classify_batch(
-            dx, dy, self.heading[:, pair_self], self.speed[:, pair_self], heading, speed, cfg.colreg, cfg.grid.horizon
+            dx, dy, self.heading[:, cols, None], self.speed[:, cols, None], heading, speed, cfg.colreg,
+            cfg.grid.horizon,
         )  # fmt: skip
-        return np.where(visible, codes, colregs.NONE).astype(np.int8), visible, dx, dy, targets
+        return np.where(visible, codes, colregs.NONE).astype(np.int8), visible, dx, dy, (tx, ty, heading, speed)
 
     @property
     def ship_names(self) -> tuple[str, ...]:
