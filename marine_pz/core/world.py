@@ -498,7 +498,7 @@ class World:
 
     # ------------------------------------------------------------------ observing
     def observe(self) -> np.ndarray:
-        """The collision grid of every agent, and the COLREG class of every pair (kept in ``classes``).
+        """The collision grid of every agent, and the COLREG class of every pair (kept in ``pair_classes``).
 
         Returns:
             ``(E, A, C)`` float32 grids (all zero for finished agents).

@@ -270,3 +270,29 @@ def test_a_pickled_world_continues_identically():
         np.testing.assert_array_equal(a.outcome, b.outcome)
         np.testing.assert_array_equal(world.observe(), copy.observe())
     assert not world.alive.all()  # finished ships were part of it (they see no walls, in either copy)
+
+
+def test_classes_and_horizon_flags_of_every_agent_and_ship_pair():
+    from marine_pz.core.colregs import CLASS_NAMES, classify
+
+    w = world(n_agents=3, n_movers=1, n_static=0)
+    ships = [(175, 100, 0, 3), (175, 200, 180, 3), (250, 150, 270, 2), (175, 330, 90, 2)]  # 3 agents, 1 mover
+    for i, (x, y, heading, speed) in enumerate(ships):
+        place(w, 0, i, x, y, heading=heading, speed=speed)
+    w.alive[0, 2] = False  # agent 2 has finished: no agent sees it, and it sees nothing
+    w.observe()
+    classes, seen = w.classes, w.in_horizon
+    assert classes.shape == seen.shape == (1, 3, 4)
+    for a in range(3):
+        for j in range(4):
+            own, other = (dict(zip(("x", "y", "heading", "speed"), ships[k], strict=True)) for k in (a, j))
+            visible = a != j and w.alive[0, a] and (j == 3 or w.alive[0, j])
+            expected = classify(own, other, w.config) if visible else None
+            assert CLASS_NAMES[classes[0, a, j]] == expected, (a, j)
+            near = np.hypot(ships[j][0] - ships[a][0], ships[j][1] - ships[a][1]) <= w.config.grid.horizon
+            assert seen[0, a, j] == (visible and near), (a, j)
+    assert CLASS_NAMES[classes[0, 0, 1]] == "head_on" and not seen[0, 0, 3]  # the mover is 230 m from ship_0
+    # The pair arrays hold the same in the order of pair_others (each agent's other ships).
+    for a in range(3):
+        assert w.pair_classes[0, a].tolist() == classes[0, a, w.pair_others[a]].tolist()
+        assert w.pair_in_horizon[0, a].tolist() == seen[0, a, w.pair_others[a]].tolist()
