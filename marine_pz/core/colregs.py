@@ -96,25 +96,27 @@ def classify_batch(
     head_on = (np.abs(d_psi) >= 180.0 - cfg.head_on_tolerance - _ANGLE_TOL) & (ey > 0.0)
     # Own ship inside the target's stern sector: the angle between the target's course and the line from
     # the target to the own ship exceeds 180° - sector/2.
-    overtaking = (-(ex * wx + ey * wy) < stern_cos * r) & (own_speed > target_speed)
-    overtaken = (ey < stern_cos * r) & (target_speed > own_speed)
+    stern_r = stern_cos * r
+    overtaking = (ex * wx + ey * wy > -stern_r) & (own_speed > target_speed)
+    overtaken = (ey < stern_r) & (target_speed > own_speed)
 
-    # Course lines: own (0, a) and target (ex, ey) + b·(wx, wy) meet at a = ey - ex·wy/wx, b = -ex/wx.
+    # Course lines: own (0, a) and target (ex, ey) + b·(wx, wy) meet at a = ey - ex·wy/wx, b = -ex/wx
+    # (computed as q = ex/wx = -b).
     crossing = np.abs(wx) > _EPS
-    safe = np.where(crossing, wx, 1.0)
-    b = -ex / safe
-    a = ey + b * wy
-    converge = crossing & (a > 0.0) & (b >= 0.0) & (a <= horizon)
+    q = ex / np.where(crossing, wx, 1.0)
+    a = ey - q * wy
+    converge = crossing & (a > 0.0) & (q <= 0.0) & (a <= horizon)
 
-    starboard_bow = (beta >= -_ANGLE_TOL) & (beta <= cfg.give_way_bearing_max + _ANGLE_TOL)
-    port_bow = (beta < -_ANGLE_TOL) & (beta >= -cfg.give_way_bearing_max - _ANGLE_TOL)
-    give_way = starboard_bow & converge
-    stand_on = (port_bow & converge) | overtaken
+    # Target on either bow (|β| <= 90°) on a converging course: starboard (β >= 0) gives way, port stands on.
+    bow_converging = (np.abs(beta) <= cfg.give_way_bearing_max + _ANGLE_TOL) & converge
+    starboard = beta >= -_ANGLE_TOL
+    give_way = starboard & bow_converging
+    stand_on = np.greater(bow_converging, starboard) | overtaken  # converging on the port bow, or overtaken
 
-    code = np.where(stand_on, STAND_ON, NONE)
-    code = np.where(give_way, GIVE_WAY, code)
-    code = np.where(overtaking, OVERTAKING, code)
-    return np.where(head_on, HEAD_ON, code).astype(np.int8)
+    code = np.where(stand_on, np.int8(STAND_ON), np.int8(NONE))
+    code = np.where(give_way, np.int8(GIVE_WAY), code)
+    code = np.where(overtaking, np.int8(OVERTAKING), code)
+    return np.where(head_on, np.int8(HEAD_ON), code)
 
 
 def classify(own: Mapping[str, float], target: Mapping[str, float], config: EnvConfig | None = None) -> str | None:
