@@ -115,6 +115,8 @@ def test_agents_leave_when_they_finish_and_the_episode_ends_with_the_last():
         ({"ship_0": -1}, "integer in \\[0, 5\\)"),
         ({"ship_0": 1.5}, "integer"),
         ({"ship_0": "left"}, "integer"),
+        ({"ship_0": True}, "integer"),
+        ({"ship_0": np.array([1, 2])}, "integer"),
         ({}, "no action for live agent"),
     ],
 )
