@@ -268,7 +268,8 @@ class MarineParallelEnv(ParallelEnv):
         return obs, rewards, terminations, truncations, infos
 
     def _refuse(self, actions: dict[str, Any]) -> None:
-        """Raise the ValueError naming what is wrong with the agents of ``actions`` (not the live agents)."""
+        """Raise the ValueError naming what is wrong with the keys of ``actions``: an unknown agent, a finished
+        one, or a live agent without an action."""
         for agent in actions:
             self._check_agent(agent)
             if agent not in self.agents:

@@ -156,7 +156,7 @@ def run_episodes(
         if record:
             records.trajectories.append(np.stack([world.x, world.y, world.heading, world.speed], -1))
             records.alive.append(world.alive.copy())
-            records.classes.append(world.classes.copy())
+            records.classes.append(world.classes)  # a new array each time
         actions = controller.actions(world, grids)
         result = world.step(actions, movers(world) if movers is not None else None)
         ended = result.outcome != 0
@@ -165,7 +165,7 @@ def run_episodes(
     if record:
         records.trajectories.append(np.stack([world.x, world.y, world.heading, world.speed], -1))
         records.alive.append(world.alive.copy())
-        records.classes.append(world.classes.copy())
+        records.classes.append(world.classes)
     records.outcome, records.steps = outcome.ravel(), steps.ravel()
     return records
 
