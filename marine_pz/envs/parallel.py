@@ -41,6 +41,8 @@ def make_world_config(
 
 def _action_value(agent: str, action: Any) -> int:
     """The integer value of one agent's action, or a ValueError naming the agent."""
+    if type(action) is int and 0 <= action < 5:  # the common case, first
+        return action
     if isinstance(action, (int, np.integer)) and not isinstance(action, bool):
         value = int(action)
     else:
@@ -248,8 +250,7 @@ class MarineParallelEnv(ParallelEnv):
             self._refuse(actions)
         index, values = self._index, [0] * len(self.possible_agents)
         for agent, action in actions.items():
-            # A plain int in range is taken as it is; anything else is checked (and refused) by _action_value.
-            values[index[agent]] = action if type(action) is int and 0 <= action < 5 else _action_value(agent, action)
+            values[index[agent]] = _action_value(agent, action)
         act = np.array([values], dtype=np.int64)
         result = self.world.step(act, self._movers(self.world) if self._movers is not None else None)
         self._grids = self.world.observe()

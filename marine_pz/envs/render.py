@@ -216,8 +216,9 @@ def draw_world_state(
         circle = Circle((x[focus], y[focus]), g.horizon, fill=False, edgecolor=colors[focus], linestyle="--")
         artists.append(ax.add_patch(circle))
     if alive.any() and colregs:
+        classes = world.classes[e, focus]  # a property that builds the whole (E, A, N) array: read it once
         for j in np.flatnonzero(world.in_horizon[e, focus]):
-            label = _CLASS_LABELS.get(CLASS_NAMES[world.classes[e, focus, j]])
+            label = _CLASS_LABELS.get(CLASS_NAMES[classes[j]])
             if label:
                 artists.append(
                     ax.annotate(label, (x[j], y[j]), xytext=(6, -10), textcoords="offset points", fontsize=7,
