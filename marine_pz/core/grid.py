@@ -21,7 +21,9 @@ Every observed item contributes weighted points; a cell's value is the mean of t
 In large batches (``COMPACT_MIN_PAIRS`` observer-target pairs or more; the break-even measured at 200-400)
 the builder first drops the pairs none of whose prediction points can come within the horizon, a test on
 each ray's closest approach: in the paper world over half of them, whose points would all have fallen in no
-cell. The grids are bit for bit those of all pairs (tested).
+cell. The grids are bit for bit those of all pairs (tested). Larger batches still are built in blocks of
+about ``CHUNK_OBSERVERS`` observers, whose arrays stay in a core's cache; the blocking changes no bit either
+(tested).
 """
 
 from __future__ import annotations
@@ -196,6 +198,10 @@ COMPACT_MIN_PAIRS = 256
 """From this many (observer, target) pairs per call on, :func:`build_grids` draws the prediction points of
 only the pairs whose cone can reach the horizon (in the paper world over half of them cannot); below it the
 test costs more numpy calls than it saves."""
+CHUNK_OBSERVERS = 256
+""":func:`build_grids` works through large batches in blocks of about this many observers: the arrays of a
+block (its points, bins and wall tests, about 1 MB in the paper world) stay in a core's cache, where those of
+1,024 observers at once would not (measured: 64-512 all faster than no blocking on this project's VM)."""
 
 
 def _pairs_in_reach(layout: GridLayout, mx: np.ndarray, my: np.ndarray, features: np.ndarray) -> np.ndarray:
@@ -270,6 +276,41 @@ def build_grids(
     Returns:
         ``(E, A, C)`` float32 grids, cell values in [-1, 1].
     """
+    E, A = own_x.shape
+    out = np.empty((E, A, layout.n_cells), np.float32)
+    arrays = (own_x, own_y, own_heading, goal_x, goal_y, static_x, static_y, ship_x, ship_y, ship_heading,
+              ship_speed, ship_visible, ship_class, observer_active)  # fmt: skip
+    # Environment by environment in blocks of about CHUNK_OBSERVERS observers, so that every intermediate
+    # array of a block stays in the core's cache; the grids do not depend on the blocking (tested).
+    block = max(1, CHUNK_OBSERVERS // max(A, 1))
+    if block >= E:
+        _build_grids_into(layout, out, *arrays)
+        return out
+    for e0 in range(0, E, block):
+        part = slice(e0, e0 + block)
+        _build_grids_into(layout, out[part], *(a if a is None else a[part] for a in arrays))
+    return out
+
+
+def _build_grids_into(
+    layout: GridLayout,
+    out: np.ndarray,
+    own_x: np.ndarray,
+    own_y: np.ndarray,
+    own_heading: np.ndarray,
+    goal_x: np.ndarray,
+    goal_y: np.ndarray,
+    static_x: np.ndarray,
+    static_y: np.ndarray,
+    ship_x: np.ndarray,
+    ship_y: np.ndarray,
+    ship_heading: np.ndarray,
+    ship_speed: np.ndarray,
+    ship_visible: np.ndarray,
+    ship_class: np.ndarray,
+    observer_active: np.ndarray | None,
+) -> None:
+    """:func:`build_grids` of one block of environments, written into ``out`` (``(E, A, C)`` float32)."""
     cfg = layout.config
     g = cfg.grid
     E, A = own_x.shape
@@ -370,7 +411,7 @@ def build_grids(
     total *= ws.tally
     np.maximum(n, 1.0, out=n)
     total /= n
-    return total.reshape(E, A, C + 1)[..., :C].astype(np.float32)
+    np.copyto(out, total.reshape(E, A, C + 1)[..., :C], casting="same_kind")
 
 
 class _Scratch:

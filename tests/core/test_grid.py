@@ -333,3 +333,23 @@ def test_grids_of_the_pairs_in_reach_equal_those_of_all_pairs(fields, monkeypatc
         monkeypatch.setattr(grid_module, "COMPACT_MIN_PAIRS", 10**9)
         full = world.observe()
         assert np.array_equal(compact, full), step
+
+
+@pytest.mark.parametrize("fields", [{}, {"n_agents": 3, "n_movers": 2}])
+def test_grids_do_not_depend_on_the_blocking(fields, monkeypatch):
+    """Blocks of one environment, of a few (the last one shorter) and no blocking: the same bits, with finished
+    agents (inactive observers) among them."""
+    from marine_pz.core import grid as grid_module
+    from marine_pz.core.world import World
+
+    world = World(EnvConfig.from_flat(**fields), 37, rng=np.random.default_rng(4))
+    world.reset()
+    rng = np.random.default_rng(5)
+    for step in range(60):
+        world.step(rng.integers(0, 5, (37, world.n_agents)))
+        grids = {}
+        for observers in (1, 10, 10**9):
+            monkeypatch.setattr(grid_module, "CHUNK_OBSERVERS", observers)
+            grids[observers] = world.observe()
+        assert np.array_equal(grids[1], grids[10**9]) and np.array_equal(grids[10], grids[10**9]), step
+    assert not world.alive.all() and world.alive.any()  # both kinds of observer were in the blocks
