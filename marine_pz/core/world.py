@@ -37,6 +37,9 @@ RUNNING, WALL, STATIC, SHIP, GOAL, TIMEOUT = range(6)
 AUTO_RESET_MODES = (None, "env", "ship")
 _RANDOM, _CONSTANT, _POLICY = (MOVER_BEHAVIORS.index(b) for b in ("random", "constant", "policy"))
 _MAX_SPAWN_TRIES = 10_000
+_FIRST_OUTCOME = np.array([RUNNING, WALL, STATIC, SHIP, GOAL, TIMEOUT, RUNNING], dtype=np.int8)
+"""The outcome of each column of :meth:`World._check_outcomes`'s conditions: not alive, wall, static, ship, goal,
+timeout, none."""
 
 
 @dataclass(frozen=True)
@@ -479,22 +482,24 @@ class World:
         w, A, S = self.config.world, self.n_agents, self.n_static
         ax, ay = self.x[:, :A, None], self.y[:, :A, None]
         half = 0.5 * w.arena_size
-        # Squared distances of every agent to every static obstacle, moving ship and its own goal.
+        # Squared distances of every agent to every static obstacle and moving ship.
         tx = np.concatenate([self.static_x, self.x], axis=1)[:, None, :]
         ty = np.concatenate([self.static_y, self.y], axis=1)[:, None, :]
         near = (ax - tx) ** 2 + (ay - ty) ** 2 <= w.hitbox_radius**2  # (E, A, S + N)
         near[:, :, S:] &= self._moving[:, None, :]
         near[:, :, S:] &= self._not_self
-        # Lowest priority first, so that each condition overrides those after it in SPEC §4's order.
-        outcome = np.where(self.steps >= self.config.episode.max_steps, TIMEOUT, RUNNING)
-        goal = (ax[..., 0] - self.goal_x) ** 2 + (ay[..., 0] - self.goal_y) ** 2 <= w.goal_radius**2
-        outcome = np.where(goal, GOAL, outcome)
-        any_of = np.logical_or.reduce
-        outcome = np.where(any_of(near[:, :, S:], axis=-1), SHIP, outcome)
-        outcome = np.where(any_of(near[:, :, :S], axis=-1), STATIC, outcome)
-        wall = np.maximum(np.abs(ax[..., 0] - half), np.abs(ay[..., 0] - half)) > half
-        outcome = np.where(wall, WALL, outcome)
-        return np.where(alive, outcome, RUNNING).astype(np.int8)
+        # One column per condition in SPEC §4's order, after "not alive" and before "none": each agent's
+        # outcome is that of its first true column.
+        ax, ay = ax[..., 0], ay[..., 0]
+        hit = np.empty((*alive.shape, len(_FIRST_OUTCOME)), dtype=bool)
+        np.logical_not(alive, out=hit[..., 0])
+        np.greater(np.maximum(np.abs(ax - half), np.abs(ay - half)), half, out=hit[..., 1])  # wall
+        np.logical_or.reduce(near[:, :, :S], axis=-1, out=hit[..., 2])  # static
+        np.logical_or.reduce(near[:, :, S:], axis=-1, out=hit[..., 3])  # ship
+        np.less_equal((ax - self.goal_x) ** 2 + (ay - self.goal_y) ** 2, w.goal_radius**2, out=hit[..., 4])  # goal
+        np.greater_equal(self.steps, self.config.episode.max_steps, out=hit[..., 5])  # timeout
+        hit[..., 6] = True
+        return _FIRST_OUTCOME[hit.argmax(axis=-1)]
 
     # ------------------------------------------------------------------ observing
     def observe(self) -> np.ndarray:
