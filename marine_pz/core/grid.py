@@ -22,7 +22,7 @@ In large batches (``COMPACT_MIN_PAIRS`` observer-target pairs or more; the break
 the builder first drops the pairs none of whose prediction points can come within the horizon, a test on
 each ray's closest approach: in the paper world over half of them, whose points would all have fallen in no
 cell. The grids are bit for bit those of all pairs (tested). Larger batches still are built in blocks of
-about ``CHUNK_OBSERVERS`` observers, whose arrays stay in a core's cache; the blocking changes no bit either
+about ``CHUNK_OBSERVERS`` observers, whose arrays stay in the caches; the blocking changes no bit either
 (tested).
 """
 
@@ -198,10 +198,12 @@ COMPACT_MIN_PAIRS = 256
 """From this many (observer, target) pairs per call on, :func:`build_grids` draws the prediction points of
 only the pairs whose cone can reach the horizon (in the paper world over half of them cannot); below it the
 test costs more numpy calls than it saves."""
-CHUNK_OBSERVERS = 256
-""":func:`build_grids` works through large batches in blocks of about this many observers: the arrays of a
-block (its points, bins and wall tests, about 1 MB in the paper world) stay in a core's cache, where those of
-1,024 observers at once would not (measured: 64-512 all faster than no blocking on this project's VM)."""
+CHUNK_OBSERVERS = 512
+""":func:`build_grids` works through larger batches in blocks of about this many observers, so that the arrays
+of one block (its points, bins and wall tests, a few MB in the paper world) stay in the caches rather than
+streaming through memory. Measured on this project's VM, interleaved in one process: blocks of 512 observers
+5-10 % faster than no blocking, both for the paper world's 1,024 environments and for the shared world's
+512 × 4 agents; blocks of 128-384 and 768 observers were slower than 512."""
 
 
 def _pairs_in_reach(layout: GridLayout, mx: np.ndarray, my: np.ndarray, features: np.ndarray) -> np.ndarray:
@@ -280,8 +282,8 @@ def build_grids(
     out = np.empty((E, A, layout.n_cells), np.float32)
     arrays = (own_x, own_y, own_heading, goal_x, goal_y, static_x, static_y, ship_x, ship_y, ship_heading,
               ship_speed, ship_visible, ship_class, observer_active)  # fmt: skip
-    # Environment by environment in blocks of about CHUNK_OBSERVERS observers, so that every intermediate
-    # array of a block stays in the core's cache; the grids do not depend on the blocking (tested).
+    # Whole environments in blocks of about CHUNK_OBSERVERS observers, whose intermediate arrays stay in the
+    # caches; the grids do not depend on the blocking (tested).
     block = max(1, CHUNK_OBSERVERS // max(A, 1))
     if block >= E:
         _build_grids_into(layout, out, *arrays)
