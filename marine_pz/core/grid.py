@@ -279,24 +279,23 @@ def build_grids(
         ``(E, A, C)`` float32 grids, cell values in [-1, 1].
     """
     E, A = own_x.shape
-    out = np.empty((E, A, layout.n_cells), np.float32)
     arrays = (own_x, own_y, own_heading, goal_x, goal_y, static_x, static_y, ship_x, ship_y, ship_heading,
               ship_speed, ship_visible, ship_class, observer_active)  # fmt: skip
     # Whole environments in blocks of about CHUNK_OBSERVERS observers, whose intermediate arrays stay in the
     # caches; the grids do not depend on the blocking (tested).
     block = max(1, CHUNK_OBSERVERS // max(A, 1))
     if block >= E:
-        _build_grids_into(layout, out, *arrays)
-        return out
+        return _build_block(layout, None, *arrays)
+    out = np.empty((E, A, layout.n_cells), np.float32)
     for e0 in range(0, E, block):
         part = slice(e0, e0 + block)
-        _build_grids_into(layout, out[part], *(a if a is None else a[part] for a in arrays))
+        _build_block(layout, out[part], *(a if a is None else a[part] for a in arrays))
     return out
 
 
-def _build_grids_into(
+def _build_block(
     layout: GridLayout,
-    out: np.ndarray,
+    out: np.ndarray | None,
     own_x: np.ndarray,
     own_y: np.ndarray,
     own_heading: np.ndarray,
@@ -311,8 +310,9 @@ def _build_grids_into(
     ship_visible: np.ndarray,
     ship_class: np.ndarray,
     observer_active: np.ndarray | None,
-) -> None:
-    """:func:`build_grids` of one block of environments, written into ``out`` (``(E, A, C)`` float32)."""
+) -> np.ndarray:
+    """:func:`build_grids` of one block of environments: written into ``out`` (``(E, A, C)`` float32), or into a
+    new array if ``out`` is None; returns it."""
     cfg = layout.config
     g = cfg.grid
     E, A = own_x.shape
@@ -413,7 +413,11 @@ def _build_grids_into(
     total *= ws.tally
     np.maximum(n, 1.0, out=n)
     total /= n
-    np.copyto(out, total.reshape(E, A, C + 1)[..., :C], casting="same_kind")
+    grids = total.reshape(E, A, C + 1)[..., :C]
+    if out is None:
+        return grids.astype(np.float32)
+    np.copyto(out, grids, casting="same_kind")
+    return out
 
 
 class _Scratch:
