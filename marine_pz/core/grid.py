@@ -285,34 +285,19 @@ def build_grids(
     # caches; the grids do not depend on the blocking (tested).
     block = max(1, CHUNK_OBSERVERS // max(A, 1))
     if block >= E:
-        return _build_block(layout, None, *arrays)
+        return _build_block(layout, None, arrays)
     out = np.empty((E, A, layout.n_cells), np.float32)
     for e0 in range(0, E, block):
         part = slice(e0, e0 + block)
-        _build_block(layout, out[part], *(a if a is None else a[part] for a in arrays))
+        _build_block(layout, out[part], tuple(a if a is None else a[part] for a in arrays))
     return out
 
 
-def _build_block(
-    layout: GridLayout,
-    out: np.ndarray | None,
-    own_x: np.ndarray,
-    own_y: np.ndarray,
-    own_heading: np.ndarray,
-    goal_x: np.ndarray,
-    goal_y: np.ndarray,
-    static_x: np.ndarray,
-    static_y: np.ndarray,
-    ship_x: np.ndarray,
-    ship_y: np.ndarray,
-    ship_heading: np.ndarray,
-    ship_speed: np.ndarray,
-    ship_visible: np.ndarray,
-    ship_class: np.ndarray,
-    observer_active: np.ndarray | None,
-) -> np.ndarray:
-    """:func:`build_grids` of one block of environments: written into ``out`` (``(E, A, C)`` float32), or into a
-    new array if ``out`` is None; returns it."""
+def _build_block(layout: GridLayout, out: np.ndarray | None, arrays: tuple) -> np.ndarray:
+    """:func:`build_grids` of one block of environments, ``arrays`` its inputs in the order of its arguments:
+    written into ``out`` (``(E, A, C)`` float32), or into a new array if ``out`` is None; returns it."""
+    (own_x, own_y, own_heading, goal_x, goal_y, static_x, static_y, ship_x, ship_y, ship_heading, ship_speed,
+     ship_visible, ship_class, observer_active) = arrays  # fmt: skip
     cfg = layout.config
     g = cfg.grid
     E, A = own_x.shape
