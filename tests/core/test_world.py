@@ -296,3 +296,20 @@ def test_classes_and_horizon_flags_of_every_agent_and_ship_pair():
     for a in range(3):
         assert w.pair_classes[0, a].tolist() == classes[0, a, w.pair_others[a]].tolist()
         assert w.pair_in_horizon[0, a].tolist() == seen[0, a, w.pair_others[a]].tolist()
+
+
+def test_the_last_agent_left_sees_what_the_full_build_gives_it():
+    # With no movers and at most one agent left in every environment, observe() skips the per-pair work;
+    # the grids, classes and horizon flags must be those of the general build over every agent.
+    w = world(3, seed=4, n_agents=4, n_movers=0, n_static=3)
+    for _ in range(5):
+        w.step(np.zeros((3, 4), int))
+    w.alive[:] = False
+    w.alive[0, 2], w.alive[2, 2] = True, True  # agent 2 lives on in environments 0 and 2 only
+    general = w._grids_of(slice(0, 4), w.pair_others, w.goal_x, w.goal_y, w.alive)
+    grids = w.observe()
+    assert np.array_equal(grids, general[0])
+    assert grids[0, 2].any() and grids[2, 2].any() and not grids[1].any()
+    assert not w.pair_classes.any() and not w.pair_in_horizon.any()
+    w.alive[:] = False
+    assert not w.observe().any()
