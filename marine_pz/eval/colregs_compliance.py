@@ -73,6 +73,7 @@ from marine_pz.core.encounters import NOT_JUDGED, ClosedEncounters, EncounterTra
 
 __all__ = [
     "DUTY_CLASSES",
+    "HEAD_ON_BEARING_BINS",
     "ComplianceConfig",
     "Encounter",
     "judge_encounters",
@@ -84,6 +85,10 @@ __all__ = [
 DUTY_CLASSES = ("head_on", "give_way", "overtaking")
 """The classes with a duty to act, judged and counted in the overall compliance."""
 _REPORTED = (*DUTY_CLASSES, "stand_on")
+HEAD_ON_BEARING_BINS = ((0.0, 10.0), (10.0, 40.0), (40.0, 90.0))
+"""Ranges of ``|bearing_at_start|`` (deg) in ``head_on_by_bearing_at_start``: the other ship nearly ahead (Rule
+14(b): "ahead or nearly ahead"), on the bow, and broad on the bow; each range includes its lower edge, the last
+also its upper one."""
 
 
 @dataclass(frozen=True)
@@ -315,8 +320,11 @@ def summarize_compliance(encounters: list[Encounter]) -> dict[str, Any]:
     encounters in which the own ship kept its course (not part of the overall figure). A class without
     encounters (or no judged encounter at all) gives None. ``encounters`` counts each class, and ``total``
     counts all four. ``head_on_by_side_at_start`` splits the head-on encounters by the side the other
-    ship was on at the start: ``{"port": {"compliance": %, "encounters": n}, "starboard": {...}}``.
-    ``at_risk`` holds the same four entries for the encounters at risk only.
+    ship was on at the start: ``{"port": {"compliance": %, "encounters": n}, "starboard": {...}}``, and
+    ``head_on_by_bearing_at_start`` each side further by the other ship's bearing from the bow at the start
+    (:data:`HEAD_ON_BEARING_BINS`): ``{"port": {"0-10": {"compliance": %, "encounters": n}, "10-40": ...,
+    "40-90": ...}, "starboard": {...}}``. ``at_risk`` holds the same five entries for the encounters at risk
+    only.
     """
     unknown = {e.colreg_class for e in encounters} - set(_REPORTED)
     if unknown:
@@ -334,12 +342,24 @@ def _rates(encounters: list[Encounter]) -> dict[str, Any]:
     counts = {name: len(by_class[name]) for name in _REPORTED}
     counts["total"] = len(encounters)
     sides = {side: [e for e in by_class["head_on"] if e.side_at_start == side] for side in ("port", "starboard")}
+    last = HEAD_ON_BEARING_BINS[-1][1]
     return {
         "colreg_compliance": _pct(sum(bool(e.compliant) for e in judged), len(judged)),
         "compliance_by_class": rates,
         "encounters": counts,
-        "head_on_by_side_at_start": {
-            side: {"compliance": _pct(sum(bool(e.compliant) for e in part), len(part)), "encounters": len(part)}
+        "head_on_by_side_at_start": {side: _split(part) for side, part in sides.items()},
+        "head_on_by_bearing_at_start": {
+            side: {
+                f"{lo:g}-{hi:g}": _split(
+                    [e for e in part if lo <= abs(e.bearing_at_start) < hi or hi == last == abs(e.bearing_at_start)]
+                )
+                for lo, hi in HEAD_ON_BEARING_BINS
+            }
             for side, part in sides.items()
         },
     }
+
+
+def _split(part: list[Encounter]) -> dict[str, Any]:
+    """Compliance and count of some encounters of one duty class."""
+    return {"compliance": _pct(sum(bool(e.compliant) for e in part), len(part)), "encounters": len(part)}

@@ -297,8 +297,10 @@ def test_input_validation():
 
 
 # ---------------------------------------------------------------- summary and config
-def enc(cls: str, compliant: bool | None, kept: bool = True, risk: bool = True, side: str = "port") -> Encounter:
-    dcpa, start = (10.0 if risk else 60.0), (-20.0 if side == "port" else 20.0)
+def enc(
+    cls: str, compliant: bool | None, kept: bool = True, risk: bool = True, side: str = "port", bearing: float = 20.0
+) -> Encounter:
+    dcpa, start = (10.0 if risk else 60.0), (-bearing if side == "port" else bearing)
     return Encounter(0, 0, 1, False, cls, 0, 5, 9, 100.0, start, side, dcpa, risk, 30.0, -90.0, "port", False, False,
                      0.0, kept, compliant)  # fmt: skip
 
@@ -324,7 +326,8 @@ def test_summarize_compliance_mixed():
     assert s["encounters"] == {"head_on": 2, "give_way": 3, "overtaking": 1, "stand_on": 4, "total": 10}
     assert s["head_on_by_side_at_start"] == {"port": {"compliance": 50.0, "encounters": 2},
                                              "starboard": {"compliance": None, "encounters": 0}}  # fmt: skip
-    keys = ("colreg_compliance", "compliance_by_class", "encounters", "head_on_by_side_at_start")
+    keys = ("colreg_compliance", "compliance_by_class", "encounters", "head_on_by_side_at_start",
+            "head_on_by_bearing_at_start")  # fmt: skip
     assert s["at_risk"] == {k: s[k] for k in keys}
 
 
@@ -336,6 +339,26 @@ def test_head_on_split_by_side_at_start():
     assert s["head_on_by_side_at_start"] == {"port": {"compliance": 100.0, "encounters": 1},
                                              "starboard": {"compliance": 0.0, "encounters": 2}}  # fmt: skip
     assert s["at_risk"]["head_on_by_side_at_start"]["starboard"] == {"compliance": 0.0, "encounters": 1}
+
+
+def test_head_on_split_by_bearing_at_start():
+    # |bearing| bands [0, 10), [10, 40), [40, 90], each side apart: an edge goes to the band above, 90 to the last.
+    stbd = {"side": "starboard"}
+    encounters = [enc("head_on", True, bearing=0.0), enc("head_on", False, bearing=9.9),
+                  enc("head_on", True, bearing=10.0), enc("head_on", False, bearing=40.0, **stbd),
+                  enc("head_on", False, bearing=90.0, **stbd), enc("head_on", True, bearing=39.0, risk=False, **stbd),
+                  enc("give_way", False, bearing=5.0)]  # fmt: skip
+    s = summarize_compliance(encounters)
+    assert s["head_on_by_bearing_at_start"] == {
+        "port": {"0-10": {"compliance": 50.0, "encounters": 2}, "10-40": {"compliance": 100.0, "encounters": 1},
+                 "40-90": {"compliance": None, "encounters": 0}},
+        "starboard": {"0-10": {"compliance": None, "encounters": 0}, "10-40": {"compliance": 100.0, "encounters": 1},
+                      "40-90": {"compliance": 0.0, "encounters": 2}},
+    }  # fmt: skip
+    assert s["at_risk"]["head_on_by_bearing_at_start"]["starboard"]["10-40"] == {"compliance": None, "encounters": 0}
+    for side in ("port", "starboard"):  # the bands partition each side
+        bands = s["head_on_by_bearing_at_start"][side].values()
+        assert sum(b["encounters"] for b in bands) == s["head_on_by_side_at_start"][side]["encounters"]
 
 
 def test_summarize_compliance_at_risk_keeps_only_encounters_at_risk():

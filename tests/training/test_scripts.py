@@ -166,7 +166,11 @@ def test_evaluate_shared_json(shared, n_agents):
     assert r["encounters"]["total"] == sum(r["encounters"][k] for k in r["compliance_by_class"])
     split = r["head_on_by_side_at_start"]
     assert split["port"]["encounters"] + split["starboard"]["encounters"] == r["encounters"]["head_on"]
+    for side, bands in r["head_on_by_bearing_at_start"].items():
+        assert set(bands) == {"0-10", "10-40", "40-90"}
+        assert sum(b["encounters"] for b in bands.values()) == split[side]["encounters"]
     assert "COLREG compliance %" in proc.stdout and "head_on from starboard %" in proc.stdout
+    assert "|bearing| 40-90 deg" in proc.stdout
 
 
 def test_evaluate_single_among_policy_movers(shared):
