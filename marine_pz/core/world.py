@@ -517,9 +517,9 @@ class World:
         return grids
 
     def _observe_alone(self) -> np.ndarray:
-        """:meth:`observe` when at most one agent is left, in every environment, and there are no movers: it
-        sees no moving ship, and its grid is built without the per-pair work (the same values: the points of a
-        ship that has left all fall in the dump bin). Most episodes of a world of agents end with one agent alone."""
+        """:meth:`observe` when there are no movers and at most one agent is left in every environment: that
+        agent sees no moving ship, and its grid is built without the per-pair work (the same values: the points
+        of a ship that has left all fall in the dump bin). Most episodes of a world of agents end this way."""
         cols = np.flatnonzero(self.alive.any(axis=0))
         self.pair_classes = np.zeros_like(self.pair_classes)
         self.pair_in_horizon = np.zeros_like(self.pair_in_horizon)
