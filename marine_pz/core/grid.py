@@ -76,6 +76,9 @@ class GridLayout:
     """Where a goal beyond the horizon is drawn (m)."""
     ray_turn: np.ndarray = field(init=False)
     """(2, 3, 1) float32 cos and sin of each ray's offset, for :func:`_pairs_in_reach`."""
+    _index_scalars: tuple = field(init=False, repr=False)
+    """The float32 constants of :meth:`_cell_index_into`, made once: a numpy scalar operation costs about
+    as much as an operation on the small arrays of one environment."""
     _workspaces: dict = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -93,6 +96,7 @@ class GridLayout:
             "lookup_within": np.concatenate([[C], self.lookup]),
             "relative_goal_distance": np.float32(g.relative_goal_fraction * g.horizon),
             "ray_turn": np.stack([np.cos(off), np.sin(off)]).astype(np.float32),
+            "_index_scalars": _index_scalars(g),
             "_workspaces": {},
         }
         for name, value in derived.items():
@@ -161,36 +165,43 @@ class GridLayout:
 
     def _cell_index_into(self, ex: np.ndarray, ey: np.ndarray, out: np.ndarray, tmp: _Scratch) -> None:
         """:meth:`cell_index` of 1-D float32 points into ``out`` (int64), with scratch buffers ``tmp``."""
-        g = self.config.grid
-        h, inv_d = np.float32(g.horizon), np.float32(1.0 / g.cell_size)
+        h2, inv_d, u_shift, v_shift, corner_shifts, stride = self._index_scalars
         u, v, r2, within, iu = tmp.u, tmp.v, tmp.r2, tmp.within, tmp.iu
         np.multiply(ex, ex, out=r2)
         np.multiply(ey, ey, out=u)
         r2 += u
-        np.less_equal(r2, h * h, out=within)
-        if g.cell_mapping == "floor":
+        np.less_equal(r2, h2, out=within)
+        if self.config.grid.cell_mapping == "floor":
             # u = (x + h)/d; float32(1/d) rounds up, so a point on a square's edge stays in that square.
             np.multiply(ex, inv_d, out=u)
             np.multiply(ey, inv_d, out=v)
-            u += h * inv_d
-            v += h * inv_d + np.float32(1.0)  # +1: row 0 of the lookup is the dump
+            u += u_shift
+            v += v_shift  # +1: row 0 of the lookup is the dump
         else:  # Algorithm 3: sign(m) · closestMultiple(|m|, d) is the lower corner of the cell.
-            for src, dst, shift in ((ex, u, 0.0), (ey, v, 1.0)):
+            for src, dst, shift in zip((ex, ey), (u, v), corner_shifts, strict=True):
                 np.abs(src, out=dst)
                 dst *= inv_d
                 dst += np.float32(0.5)
                 np.floor(dst, out=dst)
                 dst *= np.sign(src)
-                dst += np.float32(g.horizon / g.cell_size + shift)
+                dst += shift
         # Within the horizon u, v are in [0, n] and the square's lookup index ix·(n+1) + iy + 1 is in range;
         # every other point is sent to index 0, the dump. Float32 holds these integers exactly.
         np.floor(u, out=u)
         np.floor(v, out=v)
-        u *= np.float32(g.cells_per_side + 1)
+        u *= stride
         u += v
         u *= within
         np.copyto(iu, u, casting="unsafe")
         self.lookup_within.take(iu, out=out, mode="clip")
+
+
+def _index_scalars(g) -> tuple:
+    """:attr:`GridLayout._index_scalars` of a grid config: h², 1/d, the floor mapping's shifts h/d and
+    h/d + 1, the corner mapping's two shifts, and the lookup's row stride n + 1 (all float32)."""
+    h, inv_d = np.float32(g.horizon), np.float32(1.0 / g.cell_size)
+    corner_shifts = tuple(np.float32(g.horizon / g.cell_size + shift) for shift in (0.0, 1.0))
+    return h * h, inv_d, h * inv_d, h * inv_d + np.float32(1.0), corner_shifts, np.float32(g.cells_per_side + 1)
 
 
 _FAR = np.float32(1e6)  # where unseen points are moved, far beyond any horizon
