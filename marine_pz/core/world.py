@@ -509,40 +509,28 @@ class World:
             ``(E, A, C)`` float32 grids (all zero for finished agents).
         """
         A, others = self.n_agents, self.pair_others
-        if not self.n_movers and np.count_nonzero(self.alive.any(axis=0)) <= 1:
-            return self._observe_alone()
+        if not self.n_movers:
+            live = np.flatnonzero(self.alive.any(axis=0))  # agents alive in some environment
+            if len(live) <= 1:
+                return self._observe_alone(live)
         grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, self.alive)
         self.pair_classes = codes
         self.pair_in_horizon = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
         return grids
 
-    def _observe_alone(self) -> np.ndarray:
-        """:meth:`observe` when there are no movers and at most one agent is left in every environment: that
-        agent sees no moving ship, and its grid is built without the per-pair work (the same values: the points
-        of a ship that has left all fall in the dump bin). Most episodes of a world of agents end this way."""
-        cols = np.flatnonzero(self.alive.any(axis=0))
+    def _observe_alone(self, cols: np.ndarray) -> np.ndarray:
+        """:meth:`observe` when there are no movers and at most one agent, ``cols`` (0 or 1 index), is left in
+        every environment: it sees no moving ship, so its grid is built against no other ship, without the
+        per-pair work (the same values: the points of a ship that has left all fall in the dump bin). Most
+        episodes of a world of agents end this way."""
         self.pair_classes = np.zeros_like(self.pair_classes)
         self.pair_in_horizon = np.zeros_like(self.pair_in_horizon)
         grids = np.zeros((self.n_envs, self.n_agents, self.layout.n_cells), dtype=np.float32)
         if len(cols):
-            no_ship = np.empty((self.n_envs, 1, 0))
-            grids[:, cols] = build_grids(
-                self.layout,
-                own_x=self.x[:, cols],
-                own_y=self.y[:, cols],
-                own_heading=self.heading[:, cols],
-                goal_x=self.goal_x[:, cols],
-                goal_y=self.goal_y[:, cols],
-                static_x=self.static_x,
-                static_y=self.static_y,
-                ship_x=no_ship,
-                ship_y=no_ship,
-                ship_heading=no_ship,
-                ship_speed=no_ship,
-                ship_visible=no_ship.astype(bool),
-                ship_class=no_ship.astype(np.int8),
-                observer_active=self.alive[:, cols],
-            )
+            no_others = np.empty((len(cols), 0), dtype=np.intp)
+            grids[:, cols] = self._grids_of(
+                cols, no_others, self.goal_x[:, cols], self.goal_y[:, cols], self.alive[:, cols]
+            )[0]
         return grids
 
     @property
@@ -581,7 +569,11 @@ class World:
             ``(grids, codes, visible, dx, dy)``: the ``(E, O, C)`` grids, and per (observer, target) pair the
             COLREG code (NONE where not visible), the visibility and the world-frame offset of the target.
         """
-        codes, visible, dx, dy, targets = self._pair_codes(cols, others, active)
+        if others.shape[-1]:
+            codes, visible, dx, dy, targets = self._pair_codes(cols, others, active)
+        else:  # no other moving ship: nothing to gather or classify
+            dx = dy = np.empty((*active.shape, 0))
+            codes, visible, targets = dx.astype(np.int8), dx.astype(bool), (dx, dx, dx, dx)
         grids = build_grids(
             self.layout,
             own_x=self.x[:, cols],
