@@ -29,7 +29,7 @@ from common import EVAL_SEED
 
 from marine_pz.core.config import EnvConfig
 from marine_pz.eval import GoalSeeker, PolicyController, RandomController, run_episodes, summarize
-from marine_pz.eval.colregs_compliance import HEAD_ON_BEARING_BINS, judge_records, summarize_compliance
+from marine_pz.eval.colregs_compliance import judge_records, summarize_compliance
 
 ROWS = [
     ("accuracy", "accuracy %"),
@@ -180,13 +180,10 @@ def print_table(results: list[dict], title: str) -> None:
     for side in ("port", "starboard"):
         cells = [_side_cell(r, side) for r in results]
         print(f"{'  head_on from ' + side + ' %':<28}" + "".join(f"{c:>14}" for c in cells))
-        for band in _BEARING_BANDS:
+        for band in results[0]["head_on_by_bearing_at_start"][side]:
             cells = [_side_cell(r, side, band) for r in results]
             print(f"{'    |bearing| ' + band + ' deg':<28}" + "".join(f"{c:>14}" for c in cells))
     print(f"{'seconds':<28}" + "".join(_cell(r["seconds"]) for r in results))
-
-
-_BEARING_BANDS = tuple(f"{lo:g}-{hi:g}" for lo, hi in HEAD_ON_BEARING_BINS)
 
 
 def _side_cell(part: dict, side: str, band: str | None = None) -> str:
@@ -212,7 +209,7 @@ def print_shared(row: dict, title: str) -> None:
             print(f"{'  ' + name + ' % (encounters)':<32}{cell:>14}")
         for side in ("port", "starboard"):
             print(f"{'    head_on from ' + side + ' %':<32}{_side_cell(part, side):>14}")
-            for band in _BEARING_BANDS:
+            for band in part["head_on_by_bearing_at_start"][side]:
                 print(f"{'      |bearing| ' + band + ' deg':<32}{_side_cell(part, side, band):>14}")
     print(f"{'seconds':<32}{_cell(row['seconds'])}")
 
