@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 __all__ = [
     "ColregConfig",
     "DynamicsConfig",
@@ -27,17 +29,32 @@ COLREG_PENALTY_SCOPES = ("all", "at_risk")
 CELL_MAPPINGS = ("floor", "nearest")
 
 
+def _plain(obj: Any) -> None:
+    """Replace numpy scalars among the fields of a config section by the Python numbers they hold
+    (``np.float32(100.0)`` -> ``100.0``, ``np.int64(2)`` -> ``2``, ``np.True_`` -> ``True``), so that they are
+    validated, compared and serialised like the numbers they are."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if isinstance(value, np.generic):
+            object.__setattr__(obj, f.name, value.item())
+
+
+def _is_number(value: Any) -> bool:
+    """A finite int or float; a bool is not a number here (``goal_weight=True`` is a mistake, not 1.0)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def _positive(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        if not (_is_number(value) and value > 0):
             raise ValueError(f"{name} must be a positive number, got {value!r}")
 
 
 def _non_negative(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        if not (_is_number(value) and value >= 0):
             raise ValueError(f"{name} must be a non-negative number, got {value!r}")
 
 
@@ -51,14 +68,14 @@ def _count(obj: Any, *names: str) -> None:
 def _probability(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+        if not (_is_number(value) and 0.0 <= value <= 1.0):
             raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}")
 
 
 def _weight(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and -1.0 <= value <= 1.0):
+        if not (_is_number(value) and -1.0 <= value <= 1.0):
             raise ValueError(f"{name} must be a grid weight in [-1, 1], got {value!r}")
 
 
@@ -96,6 +113,7 @@ class WorldConfig:
     """Per-step probability that a random mover draws a new rudder angle (paper: 5 %)."""
 
     def __post_init__(self) -> None:
+        _plain(self)
         _positive(self, "arena_size", "hitbox_radius", "goal_radius")
         _non_negative(self, "spawn_margin", "mover_speed_min", "mover_speed_max")
         _count(self, "n_agents", "n_movers", "n_static")
@@ -137,6 +155,7 @@ class DynamicsConfig:
     """Rudder change of the port / starboard actions (deg)."""
 
     def __post_init__(self) -> None:
+        _plain(self)
         _positive(self, "nomoto_gain", "nomoto_time_constant", "dt", "speed_max", "rudder_max")
         _non_negative(self, "speed_min", "speed_step", "rudder_step")
         if self.speed_min > self.speed_max:
@@ -179,6 +198,7 @@ class GridConfig:
     """The i-th prediction point of a ray weighs ship_weight · decay**i."""
 
     def __post_init__(self) -> None:
+        _plain(self)
         _positive(self, "horizon", "cell_size", "prediction_horizon", "prediction_interval")
         _non_negative(self, "cone_half_angle")
         _probability(self, "relative_goal_fraction", "prediction_decay")
@@ -228,15 +248,16 @@ class ColregConfig:
     """Give-way: decay of all three rays (1 = absolute danger ahead)."""
 
     def __post_init__(self) -> None:
+        _plain(self)
         if not isinstance(self.colregs, bool):
             raise ValueError(f"colregs must be a bool, got {self.colregs!r}")
         _non_negative(self, "head_on_tolerance")
         _probability(self, "head_on_port_decay", "head_on_starboard_decay", "give_way_decay")
         if not 0 <= self.head_on_tolerance <= 180:
             raise ValueError(f"head_on_tolerance must be in [0, 180], got {self.head_on_tolerance!r}")
-        if not 0 < self.give_way_bearing_max <= 180:
+        if not (_is_number(self.give_way_bearing_max) and 0 < self.give_way_bearing_max <= 180):
             raise ValueError(f"give_way_bearing_max must be in (0, 180], got {self.give_way_bearing_max!r}")
-        if not 0 < self.overtaking_sector < 360:
+        if not (_is_number(self.overtaking_sector) and 0 < self.overtaking_sector < 360):
             raise ValueError(f"overtaking_sector must be in (0, 360), got {self.overtaking_sector!r}")
 
 
@@ -263,11 +284,12 @@ class EpisodeConfig:
     at the start is below the safe distance: the rules apply "so as to involve risk of collision")."""
 
     def __post_init__(self) -> None:
+        _plain(self)
         if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1:
             raise ValueError(f"max_steps must be a positive integer, got {self.max_steps!r}")
         for name in ("goal_reward", "collision_reward", "timeout_reward", "colreg_penalty"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)):
+            if not _is_number(value):
                 raise ValueError(f"{name} must be a finite number, got {value!r}")
         if self.colreg_penalty < 0:
             raise ValueError(f"colreg_penalty must be >= 0 (it is subtracted), got {self.colreg_penalty!r}")

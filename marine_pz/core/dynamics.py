@@ -52,7 +52,8 @@ def nomoto_step(
     with ``e = exp(-Δt/T)`` and the heading has turned by ``K·δ·Δt + (r₀ - K·δ)·T·(1 - e)``.
 
     Returns:
-        The new ``(heading, rate)``; heading wrapped to [0, 360).
+        The new ``(heading, rate)``; heading wrapped to [0, 360] (``np.mod`` of a negative angle smaller than
+        the rounding of 360 gives exactly 360.0, the same direction as 0).
     """
     decay = math.exp(-cfg.dt / cfg.nomoto_time_constant)
     steady = cfg.nomoto_gain * rudder

@@ -165,22 +165,24 @@ class GridLayout:
 
     def _cell_index_into(self, ex: np.ndarray, ey: np.ndarray, out: np.ndarray, tmp: _Scratch) -> None:
         """:meth:`cell_index` of 1-D float32 points into ``out`` (int64), with scratch buffers ``tmp``."""
-        h2, inv_d, u_shift, v_shift, corner_shifts, stride = self._index_scalars
+        h2, d, u_shift, v_shift, corner_shifts, stride = self._index_scalars
         u, v, r2, within, iu = tmp.u, tmp.v, tmp.r2, tmp.within, tmp.iu
         np.multiply(ex, ex, out=r2)
         np.multiply(ey, ey, out=u)
         r2 += u
         np.less_equal(r2, h2, out=within)
         if self.config.grid.cell_mapping == "floor":
-            # u = (x + h)/d; float32(1/d) rounds up, so a point on a square's edge stays in that square.
-            np.multiply(ex, inv_d, out=u)
-            np.multiply(ey, inv_d, out=v)
-            u += u_shift
-            v += v_shift  # +1: row 0 of the lookup is the dump
+            # u = (x + h)/d and v = (y + h + d)/d (+1: row 0 of the lookup is the dump), shifted before the
+            # division: on a square's edge x + h is an exact multiple of d, whose correctly rounded quotient
+            # is that integer, so the point stays in the square it bounds from below.
+            np.add(ex, u_shift, out=u)
+            np.add(ey, v_shift, out=v)
+            u /= d
+            v /= d
         else:  # Algorithm 3: sign(m) · closestMultiple(|m|, d) is the lower corner of the cell.
             for src, dst, shift in zip((ex, ey), (u, v), corner_shifts, strict=True):
                 np.abs(src, out=dst)
-                dst *= inv_d
+                dst /= d
                 dst += np.float32(0.5)
                 np.floor(dst, out=dst)
                 dst *= np.sign(src)
@@ -197,11 +199,11 @@ class GridLayout:
 
 
 def _index_scalars(g) -> tuple:
-    """:attr:`GridLayout._index_scalars` of a grid config: h², 1/d, the floor mapping's shifts h/d and
-    h/d + 1, the corner mapping's two shifts, and the lookup's row stride n + 1 (all float32)."""
-    h, inv_d = np.float32(g.horizon), np.float32(1.0 / g.cell_size)
+    """:attr:`GridLayout._index_scalars` of a grid config: h², d, the floor mapping's shifts h and h + d,
+    the corner mapping's two shifts h/d and h/d + 1, and the lookup's row stride n + 1 (all float32)."""
+    h, d = np.float32(g.horizon), np.float32(g.cell_size)
     corner_shifts = tuple(np.float32(g.horizon / g.cell_size + shift) for shift in (0.0, 1.0))
-    return h * h, inv_d, h * inv_d, h * inv_d + np.float32(1.0), corner_shifts, np.float32(g.cells_per_side + 1)
+    return h * h, d, h, np.float32(g.horizon + g.cell_size), corner_shifts, np.float32(g.cells_per_side + 1)
 
 
 _FAR = np.float32(1e6)  # where unseen points are moved, far beyond any horizon

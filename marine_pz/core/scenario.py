@@ -140,7 +140,7 @@ def load_scenario(source: Mapping[str, Any] | str | PathLike, config: EnvConfig 
         if not isinstance(ship, Mapping):
             raise ValueError(f"scenario ship {i}: must be a mapping, got {type(ship).__name__}")
         role = ship.get("role")
-        if role not in _KEYS:
+        if not isinstance(role, str) or role not in _KEYS:
             raise ValueError(f"scenario ship {i}: field 'role' must be one of {sorted(_KEYS)}, got {role!r}")
         required, optional = _KEYS[role]
         missing = sorted(required - set(ship))
@@ -174,7 +174,7 @@ def load_scenario(source: Mapping[str, Any] | str | PathLike, config: EnvConfig 
         else:
             if speed < 0:
                 raise ValueError(f"scenario ship {i}: field 'speed' must be non-negative, got {speed}")
-            if ship["behavior"] not in MOVER_BEHAVIORS:
+            if not isinstance(ship["behavior"], str) or ship["behavior"] not in MOVER_BEHAVIORS:
                 raise ValueError(
                     f"scenario ship {i}: field 'behavior' must be one of {MOVER_BEHAVIORS}, got {ship['behavior']!r}"
                 )

@@ -406,7 +406,7 @@ class World:
         reward, violations = self._reward_of[outcome], None
         if self.encounters is not None:
             violations = self._judge_encounters(alive, ended)
-            reward = reward - np.float32(self.config.episode.colreg_penalty) * violations
+            reward = reward - np.float32(self.config.episode.colreg_penalty) * violations.astype(np.float32)
         result = StepResult(
             reward=reward,
             terminated=ended & (outcome != TIMEOUT),

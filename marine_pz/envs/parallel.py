@@ -24,16 +24,19 @@ def make_world_config(
 ) -> tuple[EnvConfig, Scenario | None]:
     """Resolve flat config fields and an optional scenario into one config and a validated scenario.
 
-    A scenario fixes the arena size and the ship counts; passing one of those fields with another value
-    alongside a scenario is an error, not a silent override.
+    A scenario fixes the arena size, the ship counts and each mover's behaviour; passing one of those
+    fields with another value alongside a scenario is an error, not a silent override. A :class:`Scenario`
+    already loaded is validated again against this config (its hitbox, goal radius and speed bounds).
     """
     config = EnvConfig.from_flat(base=config, **fields)
     if scenario is None:
         return config, None
-    if not isinstance(scenario, Scenario):
-        scenario = load_scenario(scenario, config)
+    scenario = load_scenario(scenario.source if isinstance(scenario, Scenario) else scenario, config)
     fixed = scenario.config_fields()
     clash = {k: (fields[k], fixed[k]) for k in _SCENARIO_FIELDS if k in fields and fields[k] != fixed[k]}
+    behaviors = sorted(set(scenario.mover_behavior))
+    if "mover_behavior" in fields and any(b != fields["mover_behavior"] for b in behaviors):
+        clash["mover_behavior"] = (fields["mover_behavior"], behaviors)
     if clash:
         raise ValueError(f"config field(s) contradict the scenario (given, scenario): {clash}")
     return EnvConfig.from_flat(base=config, **fixed), scenario

@@ -2,6 +2,7 @@
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from marine_pz.core.config import ColregConfig, EnvConfig, EpisodeConfig, GridConfig, WorldConfig
@@ -67,12 +68,30 @@ def test_unknown_field_is_a_type_error_naming_it():
         ("head_on_tolerance", 200.0),
         ("wall_weight", -3.0),
         ("goal_reward", float("nan")),
+        ("prediction_decay", True),
+        ("goal_weight", False),
+        ("spawn_margin", True),
+        ("horizon", True),
+        ("give_way_bearing_max", True),
+        ("give_way_bearing_max", "90"),
+        ("overtaking_sector", None),
+        ("mover_rudder_change_prob", float("nan")),
     ],
 )
 def test_invalid_values_name_the_field_and_value(field, value):
     with pytest.raises(ValueError, match=field) as err:
         EnvConfig.from_flat(**{field: value})
     assert repr(value) in str(err.value) or str(value) in str(err.value)
+
+
+def test_numpy_scalars_are_the_numbers_they_hold():
+    c = EnvConfig.from_flat(horizon=np.float32(100.0), n_agents=np.int64(2), max_steps=np.int64(50), colregs=np.True_)
+    assert (c.grid.horizon, c.world.n_agents, c.episode.max_steps, c.colreg.colregs) == (100.0, 2, 50, True)
+    assert [type(v) for v in (c.grid.horizon, c.world.n_agents, c.episode.max_steps, c.colreg.colregs)] == [
+        float, int, int, bool
+    ]
+    with pytest.raises(ValueError, match="n_agents"):
+        EnvConfig.from_flat(n_agents=np.float64(1.5))
 
 
 def test_sections_validate_on_their_own():

@@ -100,6 +100,22 @@ def test_the_penalty_leaves_the_episodes_unchanged():
             np.testing.assert_array_equal(a, b)
 
 
+def test_the_penalty_is_subtracted_from_the_float32_reward_of_each_violation():
+    config = EnvConfig.from_flat(**FLEET, colreg_penalty=0.1)
+    w = World(config, 16, rng=np.random.default_rng(4), auto_reset="env")
+    w.reset()
+    seeker, seen = GoalSeeker(), 0
+    for _ in range(300):
+        w.observe()
+        result = w.step(seeker.actions(w, None))
+        assert result.reward.dtype == np.float32
+        base = w._reward_of[result.outcome]
+        expected = base - np.float32(0.1) * result.colreg_violations.astype(np.float32)
+        np.testing.assert_array_equal(result.reward, expected)
+        seen += int(result.colreg_violations.sum())
+    assert seen > 0
+
+
 def test_auto_reset_judges_each_episode_on_its_own():
     # With auto_reset="env" the world restarts finished environments; the judge must not join the last
     # step of one episode to the first of the next (a jump of every ship), nor lose the final encounters.

@@ -202,6 +202,38 @@ def test_floor_and_nearest_mappings_differ_as_documented():
     assert nearest[cell_at(22.5, 52.5)] == pytest.approx(1.0)
 
 
+@pytest.mark.parametrize(("horizon", "cell_size"), [(120.0, 15.0), (100.0, 12.5), (91.0, 13.0)])
+def test_points_on_a_square_edge_fall_in_the_square_they_bound_from_below(horizon, cell_size):
+    # Floor division of SPEC §5: ix = floor((x + h)/d). Every point of the lattice of square edges (and
+    # half-way along them), negative side included, against that formula in exact arithmetic.
+    config = EnvConfig.from_flat(horizon=horizon, cell_size=cell_size)
+    layout = GridLayout.from_config(config)
+    n = config.grid.cells_per_side
+    centres = {(round(cx, 6), round(cy, 6)): k for k, (cx, cy) in enumerate(layout.centers)}
+    edges = -horizon + cell_size * np.arange(n + 1)
+    halves = -horizon + cell_size * (np.arange(n) + 0.5)
+    on_x = [(x, y) for x in edges for y in np.concatenate([edges, halves])]
+    points = np.array(on_x + [(y, x) for x, y in on_x])
+    inside = np.hypot(points[:, 0], points[:, 1]) <= horizon
+    points = points[inside]
+    ix = np.floor((points + horizon) / cell_size + 1e-9).astype(int)  # exact: the points are on the lattice
+    lower = -horizon + cell_size * ix
+    expected = [centres.get((round(cx, 6), round(cy, 6)), layout.n_cells) for cx, cy in lower + cell_size / 2]
+    np.testing.assert_array_equal(layout.cell_index(points[:, 0], points[:, 1]), expected)
+
+
+def test_a_static_on_a_negative_cell_edge_through_the_env():
+    # Heading 0 and whole-metre positions give exact ego offsets: the static at ego (-90, 7.5) lies on the
+    # edge between the squares [-105, -90) and [-90, -75); floor division puts it in the latter.
+    import marine_pz
+
+    scenario = {"ships": [{"role": "agent", "x": 175, "y": 100, "heading": 0, "speed": 3, "goal": [175, 310]},
+                          {"role": "static", "x": 85, "y": 107.5}]}  # fmt: skip
+    obs, _ = marine_pz.parallel_env(scenario=scenario).reset(seed=0)
+    assert obs["ship_0"][cell_at(-82.5, 7.5)] == pytest.approx(-0.9)
+    assert obs["ship_0"][cell_at(-97.5, 7.5)] == 0
+
+
 def test_points_in_no_kept_cell_are_ignored():
     # Ego (110, 40): distance 117 m <= horizon, but the square's centre (112.5, 37.5) is kept while
     # (112.5, 52.5) is not: a point at (110, 50) (distance 120.8) is beyond the horizon anyway; a point at

@@ -42,6 +42,8 @@ def test_valid_scenario_loads():
     ("scenario", "ship", "field"),
     [
         (broken(3, role="buoy"), 3, "role"),
+        (broken(3, role=["static"]), 3, "role"),
+        (broken(1, behavior=["random"]), 1, "behavior"),
         (broken(0, colour="red"), 0, "colour"),
         (broken(3, heading=10), 3, "heading"),  # a static has no heading
         (broken(0, speed=None), 0, "speed"),
@@ -127,3 +129,21 @@ def test_scenario_fixes_counts_and_size():
         marine_pz.parallel_env(scenario=SCENARIO, n_movers=3)
     with pytest.raises(ValueError, match="speed"):
         marine_pz.parallel_env(scenario=SCENARIO, speed_max=2.0)  # the agent's 3 m/s is now out of bounds
+
+
+def test_mover_behaviours_come_from_the_scenario_and_a_contradiction_is_an_error():
+    # SCENARIO's movers are "constant" and "random": a mover_behavior field cannot override either.
+    for behavior in ("constant", "random"):
+        with pytest.raises(ValueError, match="mover_behavior"):
+            marine_pz.parallel_env(scenario=SCENARIO, mover_behavior=behavior)
+    same = {"ships": [s for s in SCENARIO["ships"] if s.get("behavior") != "random"]}
+    env = marine_pz.parallel_env(scenario=same, mover_behavior="constant")  # agrees with every mover: fine
+    assert env.world.n_movers == 1
+
+
+def test_a_loaded_scenario_is_checked_again_against_the_env_config():
+    sc = load_scenario(SCENARIO)  # valid for the default 13 m hitbox; the two movers are 125 m apart
+    with pytest.raises(ValueError, match=r"ship 2: fields 'x', 'y' start inside the hitbox \(130.0 m\) of ship 1"):
+        marine_pz.parallel_env(scenario=sc, hitbox_radius=130.0)
+    with pytest.raises(ValueError, match="speed"):
+        marine_pz.parallel_env(scenario=sc, speed_max=2.0)
