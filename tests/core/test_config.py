@@ -88,7 +88,10 @@ def test_numpy_scalars_are_the_numbers_they_hold():
     c = EnvConfig.from_flat(horizon=np.float32(100.0), n_agents=np.int64(2), max_steps=np.int64(50), colregs=np.True_)
     assert (c.grid.horizon, c.world.n_agents, c.episode.max_steps, c.colreg.colregs) == (100.0, 2, 50, True)
     assert [type(v) for v in (c.grid.horizon, c.world.n_agents, c.episode.max_steps, c.colreg.colregs)] == [
-        float, int, int, bool
+        float,
+        int,
+        int,
+        bool,
     ]
     with pytest.raises(ValueError, match="n_agents"):
         EnvConfig.from_flat(n_agents=np.float64(1.5))
