@@ -11,6 +11,7 @@ import argparse
 import csv
 import dataclasses
 import math
+import os
 import signal
 import sys
 import time
@@ -18,7 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from marine_pz.rl.checkpoint import load_checkpoint, save_checkpoint
+from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from marine_pz.rl.ppo import PPO, PPOConfig
 
 EVAL_SEED = 2023
@@ -43,9 +44,12 @@ def parse_config(presets: dict[str, PPOConfig], default: str, description: str, 
 
     argv = sys.argv[1:] if argv is None else argv
     pre = argparse.ArgumentParser(add_help=False)
-    pre.add_argument("--preset", choices=sorted(presets), default=default)
+    pre.add_argument("--preset", choices=sorted(presets), default=None)
     pre.add_argument("--resume", default=None)
     known, rest = pre.parse_known_args(argv)
+    if known.resume and known.preset is not None:
+        raise SystemExit("--preset does not apply with --resume: the run's config comes from its checkpoint")
+    known.preset = default if known.preset is None else known.preset
     base = presets[known.preset]
     if known.resume:
         base = config_from_checkpoint(known.resume)
@@ -80,10 +84,18 @@ class RunLog:
         if resume_step is not None and path.exists():
             with path.open(newline="") as f:
                 kept = [row for row in csv.DictReader(f) if int(row["global_step"]) <= resume_step]
-        self._file = path.open("w", newline="")
+        # The kept rows replace the file atomically before anything is appended: a run killed at any point
+        # after this leaves either the old log or the kept rows on disk, never an empty file.
+        tmp = path.with_name(path.name + ".tmp")
+        with tmp.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=CSV_FIELDS, extrasaction="ignore")
+            writer.writeheader()
+            writer.writerows(kept)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+        self._file = path.open("a", newline="")
         self._csv = csv.DictWriter(self._file, fieldnames=CSV_FIELDS, extrasaction="ignore")
-        self._csv.writeheader()
-        self._csv.writerows(kept)
         purge = None if resume_step is None else resume_step + 1
         self._tb = SummaryWriter(str(out / "tb"), purge_step=purge)
 
@@ -135,7 +147,10 @@ def train(cfg: PPOConfig, evaluate: Callable[[PPO], dict[str, float]] | None = N
     out = Path(cfg.out)
     ppo = PPO(cfg)
     if cfg.resume:
-        ppo.load_state_dict(load_checkpoint(cfg.resume))
+        try:
+            ppo.load_state_dict(load_checkpoint(cfg.resume))
+        except CheckpointError as err:
+            raise CheckpointError(f"--resume {cfg.resume}: {err}") from err
     evaluate = evaluate or (lambda p: evaluate_now(p, cfg.eval_density, cfg.eval_episodes))
     log = RunLog(out, resume_step=ppo.counters.global_step if cfg.resume else None)
     latest = out / "latest.pt"

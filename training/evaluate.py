@@ -10,9 +10,10 @@ and k static obstacles, 500 episodes per density. ``--mode shared``: the world o
 agent steered by the checkpoint (default 4 agents, 3 static obstacles, no movers), 500 episodes, every
 agent-episode counted. Each episode plays in its own environment, all of them stepped together, from a fixed
 evaluation seed disjoint from the training seeds; episodes shorter than 20 steps are excluded, as in the
-paper, and the accuracy is also given without that exclusion. The COLREG compliance of the agents'
-encounters (``marine_pz.eval.colregs_compliance``) is reported in both modes. Prints a table; with
-``--json``, one JSON line last: a list with one object per density (single), one object (shared).
+paper, and every figure is also given without that exclusion (``accuracy_all``, ``ship_collision_all``, ...).
+The COLREG compliance of the agents' encounters (``marine_pz.eval.colregs_compliance``) is reported in both
+modes. Prints a table; with ``--json``, one JSON line last: a list with one object per density (single), one
+object (shared).
 """
 
 from __future__ import annotations
@@ -33,7 +34,6 @@ from marine_pz.eval.colregs_compliance import judge_records, summarize_complianc
 
 ROWS = [
     ("accuracy", "accuracy %"),
-    ("accuracy_all", "accuracy, all episodes %"),
     ("mean_steps", "mean time step"),
     ("ship_collision", "ship collision %"),
     ("static_collision", "static collision %"),
@@ -41,6 +41,8 @@ ROWS = [
     ("timeout", "zero collision (timeout) %"),
     ("excluded", "excluded (< 20 steps)"),
 ]
+ALL_ROWS = [(f"{key}_all", "  " + label) for key, label in ROWS[:-1]]
+"""The same figures over every episode, the short ones included (SPEC §7: with and without the exclusion)."""
 SHARED_KEYS = ("accuracy", "ship_ship_collision", "static_collision", "wall_collision", "timeout", "mean_steps",
                "colreg_compliance", "compliance_by_class", "encounters")  # fmt: skip
 """The keys of the ``--mode shared --json`` object (more follow them: the world, counts, the seconds)."""
@@ -148,6 +150,7 @@ def evaluate_shared(args: argparse.Namespace) -> dict:
                                  mover_behavior="random" if movers is None else "policy")  # fmt: skip
     row = evaluate(args, config, make_controller(args), movers)
     row["ship_ship_collision"] = row.pop("ship_collision")
+    row["ship_ship_collision_all"] = row.pop("ship_collision_all")
     row["agent_episodes"] = row.pop("episodes")
     head = {k: row.pop(k) for k in SHARED_KEYS}
     return {**head, "n_agents": args.n_agents, "n_static": args.n_static, "n_movers": args.n_movers,
@@ -170,8 +173,8 @@ def print_table(results: list[dict], title: str) -> None:
     header = f"{'density':<28}" + "".join(_cell(r["density"]) for r in results)
     print(header)
     print("-" * len(header))
-    for key, label in [*ROWS, ("colreg_compliance", "COLREG compliance %")]:
-        print(f"{label:<28}" + "".join(_cell(r[key]) for r in results))
+    for key, label in [*ROWS, ("", "all episodes:"), *ALL_ROWS, ("colreg_compliance", "COLREG compliance %")]:
+        print((f"{label:<28}" + "".join(_cell(r[key]) if key else "" for r in results)).rstrip())
     for name in ("head_on", "give_way", "overtaking", "stand_on"):
         cells = [_with_count(r["compliance_by_class"][name], r["encounters"][name]) for r in results]
         print(f"{'  ' + name + ' % (encounters)':<28}" + "".join(f"{c:>14}" for c in cells))
@@ -195,13 +198,13 @@ def _side_cell(part: dict, side: str, band: str | None = None) -> str:
 
 def print_shared(row: dict, title: str) -> None:
     print(title)
-    rows = [("accuracy", "accuracy %"), ("accuracy_all", "accuracy, all agent-episodes %"),
-            ("mean_steps", "mean time step"), ("ship_ship_collision", "ship-ship collision %"),
-            ("static_collision", "static collision %"), ("wall_collision", "wall collision %"),
-            ("timeout", "timeout %"), ("agent_episodes", "agent-episodes"),
-            ("excluded", "excluded (< 20 steps)")]  # fmt: skip
+    figures = [("accuracy", "accuracy %"), ("mean_steps", "mean time step"),
+               ("ship_ship_collision", "ship-ship collision %"), ("static_collision", "static collision %"),
+               ("wall_collision", "wall collision %"), ("timeout", "timeout %")]  # fmt: skip
+    rows = [*figures, ("agent_episodes", "agent-episodes"), ("excluded", "excluded (< 20 steps)"),
+            ("", "all agent-episodes:"), *((f"{key}_all", "  " + label) for key, label in figures)]  # fmt: skip
     for key, label in rows:
-        print(f"{label:<32}{_cell(row[key])}")
+        print(f"{label:<32}{_cell(row[key])}" if key else label)
     for label, part in (("COLREG compliance %", row), ("COLREG compliance at risk %", row["at_risk"])):
         print(f"{label:<32}{_cell(part['colreg_compliance'])}")
         for name in ("head_on", "give_way", "overtaking", "stand_on"):

@@ -29,6 +29,10 @@ def main(argv: list[str] | None = None) -> Path:
     cfg, preset = parse_config(SHARED_PRESETS, "fast", __doc__.splitlines()[0], argv)
     if cfg.n_agents < 2:
         raise SystemExit("shared_ppo.py trains several agents (--n-agents >= 2); use training/single_agent.py")
+    if cfg.eval_density != SHARED_PRESETS[preset].eval_density:
+        raise SystemExit(
+            "--eval-density is single_agent.py's: the shared trainer's periodic evaluation plays its training world"
+        )
     print_config(cfg, preset)
     return train(cfg, evaluate=lambda ppo: evaluate_now(ppo, None, cfg.eval_episodes, compliance=True))
 

@@ -181,7 +181,15 @@ class World:
         return state
 
     def set_state(self, state: dict) -> None:
-        """Restore a :meth:`get_state` copy; shapes must match this world's."""
+        """Restore a :meth:`get_state` copy; shapes must match this world's.
+
+        Raises:
+            ValueError: a missing field or one of another shape, named.
+        """
+        needed = (*self._STATE_FIELDS, "rng")
+        missing = [name for name in needed if name not in state and name not in self._OPTIONAL_FIELDS]
+        if missing:
+            raise ValueError(f"world state lacks field(s) {missing}")
         for name in self._STATE_FIELDS:
             current = getattr(self, name)
             if name not in state and name in self._OPTIONAL_FIELDS:
@@ -625,10 +633,11 @@ def _check_actions(actions: np.ndarray, shape: tuple[int, ...], name: str) -> np
     if arr.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
     if arr.size and arr.dtype.kind not in "iu":
-        as_int = arr.astype(np.int64)
-        if not np.array_equal(as_int, arr):
+        # Integer-valued floats pass (some libraries hand actions over as floats); bools, NaN and fractions do not.
+        whole = arr.dtype.kind == "f" and bool(np.isfinite(arr).all()) and bool((arr == np.floor(arr)).all())
+        if not whole:
             raise ValueError(f"{name} must be integers in [0, 5), got {arr.ravel()[:8]}")
-        arr = as_int
+        arr = arr.astype(np.int64)
     out_of_range = (arr < 0) | (arr >= 5)
     if np.count_nonzero(out_of_range):
         raise ValueError(f"{name} must be integers in [0, 5), got {arr[out_of_range].ravel()[:8].tolist()}")

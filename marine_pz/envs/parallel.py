@@ -203,6 +203,7 @@ class MarineParallelEnv(ParallelEnv):
             from marine_pz.rl.policy import PolicyMovers  # torch, only for policy-driven traffic
 
             self._movers = PolicyMovers(mover_policy)
+            self._movers.check(self.config)
         self.possible_agents = list(self.world.agent_names)
         self.agents: list[str] = []
         self._index = {name: i for i, name in enumerate(self.possible_agents)}

@@ -173,8 +173,9 @@ def run_episodes(
 def summarize(outcome: np.ndarray, steps: np.ndarray, min_steps: int = 20) -> dict[str, float]:
     """The paper's rows (percentages 0-100) from per-episode outcomes and lengths.
 
-    Episodes shorter than ``min_steps`` are excluded from every figure but ``accuracy_all`` (and
-    ``mean_steps_all``), which count every episode.
+    Episodes shorter than ``min_steps`` are excluded (the paper); every figure is also given over all the
+    episodes, under its name with ``_all`` (``accuracy_all``, ``mean_steps_all``, ``ship_collision_all``, ...),
+    as SPEC §7 asks for the figures with and without the exclusion.
     """
     outcome, steps = np.asarray(outcome), np.asarray(steps)
     if outcome.shape != steps.shape or outcome.ndim != 1:
@@ -186,15 +187,16 @@ def summarize(outcome: np.ndarray, steps: np.ndarray, min_steps: int = 20) -> di
         return 100.0 * float(mask.sum()) / total if total else float("nan")
 
     k = outcome[kept]
-    return {
+    row: dict[str, float] = {
         "episodes": n_all,
         "excluded": n_all - n,
         "accuracy": pct(k == GOAL, n),
         "accuracy_all": pct(outcome == GOAL, n_all),
         "mean_steps": float(steps[kept].mean()) if n else float("nan"),
         "mean_steps_all": float(steps.mean()) if n_all else float("nan"),
-        "ship_collision": pct(k == SHIP, n),
-        "static_collision": pct(k == STATIC, n),
-        "wall_collision": pct(k == WALL, n),
-        "timeout": pct(k == TIMEOUT, n),
     }
+    for name, code in (("ship_collision", SHIP), ("static_collision", STATIC), ("wall_collision", WALL),
+                       ("timeout", TIMEOUT)):  # fmt: skip
+        row[name] = pct(k == code, n)
+        row[f"{name}_all"] = pct(outcome == code, n_all)
+    return row

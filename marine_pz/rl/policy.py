@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from typing import Any
 
 import numpy as np
 import torch
 
+from marine_pz.core.config import ColregConfig, GridConfig
 from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
 from marine_pz.rl.frame_stack import FrameStack
 from marine_pz.rl.networks import ActorCritic
@@ -24,12 +26,21 @@ class Policy:
         frame_stack: grids per network input (4).
         deterministic: greedy actions (True) or samples of the policy.
         seed: seed of the sampling generator (only used when not deterministic).
+        env_config: the flat environment config the policy was trained in (:func:`load_policy` sets it from
+            the checkpoint), or None if unknown.
     """
 
     def __init__(
-        self, model: ActorCritic, obs_dim: int, frame_stack: int, deterministic: bool = True, seed: int = 0
+        self,
+        model: ActorCritic,
+        obs_dim: int,
+        frame_stack: int,
+        deterministic: bool = True,
+        seed: int = 0,
+        env_config: dict[str, Any] | None = None,
     ) -> None:
         self.model = model.eval()
+        self.env_config = env_config
         self.obs_dim, self.frame_stack = obs_dim, frame_stack
         self.deterministic = deterministic
         self.generator = torch.Generator().manual_seed(seed)
@@ -98,7 +109,15 @@ def load_policy(path: str | os.PathLike, deterministic: bool = True, seed: int =
         model.load_state_dict(state["model"])
     except (KeyError, RuntimeError, TypeError, ValueError) as err:
         raise CheckpointError(f"checkpoint {path} does not hold a matching network: {err}") from err
-    return Policy(model, spec["obs_dim"], spec["frame_stack"], deterministic=deterministic, seed=seed)
+    return Policy(
+        model, spec["obs_dim"], spec["frame_stack"], deterministic=deterministic, seed=seed,
+        env_config=dict(state["env_config"]),
+    )  # fmt: skip
+
+
+def _grid_fields() -> tuple[str, ...]:
+    """The flat config fields that shape what a ship sees: the grid's and the COLREG encoding's."""
+    return tuple(f.name for section in (GridConfig, ColregConfig) for f in dataclasses.fields(section))
 
 
 class PolicyMovers:
@@ -118,8 +137,26 @@ class PolicyMovers:
         self._episode: np.ndarray | None = None
         self._n_envs = 0
 
+    def check(self, config) -> None:
+        """Refuse a world config whose grid or COLREG encoding differs from the one the policy was trained
+        with (the movers would steer on grids they never saw).
+
+        Raises:
+            ValueError: naming the fields that differ, with the trained and the world's values.
+        """
+        trained = self.policy.env_config
+        if trained is None:  # a Policy built in memory: nothing to compare with
+            return
+        here = config.to_flat()
+        differ = {k: (trained[k], here[k]) for k in _grid_fields() if k in trained and trained[k] != here[k]}
+        if differ:
+            raise ValueError(
+                f"the mover policy was trained on other grids than this world builds (trained, world): {differ}"
+            )
+
     def reset(self, world) -> None:
-        """Fresh frame stacks for every policy mover of ``world``."""
+        """Fresh frame stacks for every policy mover of ``world`` (whose config :meth:`check` accepts)."""
+        self.check(world.config)
         self._n_envs, P = world.n_envs, world.n_policy_movers
         self.stack = self.policy.new_stack(world.n_envs * P)
         self._episode = world.episode.copy()

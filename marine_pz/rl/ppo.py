@@ -81,7 +81,7 @@ class PPOConfig:
     gamma: float = 0.99
     """Discount factor."""
     gae_lambda: float = 0.95
-    """GAE λ (1.0: Monte-Carlo returns, as the paper)."""
+    """GAE λ (1.0: Monte-Carlo returns, as the paper, bootstrapped from the value where a rollout cuts an episode)."""
     n_minibatches: int = 4
     """Minibatches per epoch."""
     update_epochs: int = 4
@@ -129,7 +129,7 @@ class PPOConfig:
     eval_episodes: int = 500
     """Episodes per periodic evaluation."""
     eval_density: int = 3
-    """Density of the periodic evaluation."""
+    """Density of the periodic evaluation (single_agent.py; the shared trainer evaluates in its training world)."""
     progress: bool = True
     """Show a progress bar."""
 
@@ -158,8 +158,11 @@ class PPOConfig:
             raise ValueError(f"activation must be 'tanh' or 'relu', got {self.activation!r}")
         if self.precision not in ("float32", "bfloat16"):
             raise ValueError(f"precision must be 'float32' or 'bfloat16', got {self.precision!r}")
-        if self.batch_size < self.n_minibatches:
-            raise ValueError(f"the batch ({self.batch_size}) is smaller than n_minibatches ({self.n_minibatches})")
+        if self.batch_size < 2 * self.n_minibatches:
+            raise ValueError(
+                f"the batch ({self.batch_size} samples) must hold at least 2 per minibatch "
+                f"(n_minibatches {self.n_minibatches})"
+            )
 
     @property
     def batch_size(self) -> int:
@@ -170,9 +173,10 @@ class PPOConfig:
 PRESETS: dict[str, PPOConfig] = {
     # The paper, SPEC §8: separate actor and critic of 3 × 512, Adam 1e-4 (betas 0.9, 0.999), γ 0.99,
     # ε 0.1, batches of 30,000 steps (100 environments × 300 steps) in 10 minibatches, c1 0.5, c2 0.01,
-    # Monte-Carlo returns (λ = 1). Left open by the paper and chosen here: tanh activations with orthogonal
-    # initialisation, 4 epochs per update, advantages A = G - V(s) normalised per minibatch, gradient norm
-    # clipped at 0.5, constant learning rate, 10⁶ episodes ≈ 6·10⁷ agent-steps at the paper's 55 steps.
+    # Monte-Carlo returns (λ = 1; bootstrapped from V only where a rollout cuts an episode). Left open by the
+    # paper and chosen here: tanh activations with orthogonal initialisation, 4 epochs per update, advantages
+    # A = G - V(s) normalised per minibatch, gradient norm clipped at 0.5, constant learning rate, 10⁶
+    # episodes ≈ 6·10⁷ agent-steps at the paper's 55 steps.
     "paper": PPOConfig(
         n_envs=100,
         rollout_steps=300,
@@ -294,6 +298,8 @@ class PPO:
             self.env_config, cfg.n_envs, rng=np.random.default_rng([cfg.seed, 0]), auto_reset=cfg.auto_reset
         )
         self.movers = PolicyMovers(cfg.mover_policy) if cfg.mover_policy is not None else None
+        if self.movers is not None:
+            self.movers.check(self.env_config)
         self.obs_dim = self.world.layout.n_cells
         self.rows = cfg.n_envs * cfg.n_agents
         torch.manual_seed(cfg.seed)
@@ -391,14 +397,17 @@ class PPO:
     def update(self) -> dict[str, float]:
         """One PPO update on the stored batch; returns the mean losses and diagnostics."""
         cfg = self.cfg
+        keep = self.valid.reshape(-1)
         if cfg.anneal_lr:
             # By samples, not updates: with several agents per environment an update holds only the ships at
             # sea, fewer than batch_size samples, so the number of updates of a run is not known in advance.
-            frac = max(0.0, 1.0 - self.counters.global_step / cfg.total_steps)
+            # The fraction left before this batch was collected: the first update runs at the full rate and
+            # the last one above 0 (CleanRL's schedule, counted in agent-steps).
+            before = self.counters.global_step - int(keep.sum())
+            frac = max(0.0, 1.0 - before / cfg.total_steps)
             for group in self.optimizer.param_groups:
                 group["lr"] = frac * cfg.learning_rate
         adv, ret = self.advantages()
-        keep = self.valid.reshape(-1)
         b_obs = self.obs.reshape(-1, self.obs.shape[-1])[keep]
         b_act, b_logp = self.actions.reshape(-1)[keep], self.logprobs.reshape(-1)[keep]
         b_adv, b_ret, b_val = adv.reshape(-1)[keep], ret.reshape(-1)[keep], self.values.reshape(-1)[keep]
@@ -420,7 +429,7 @@ class PPO:
                 log_ratio = logp - b_logp[idx]
                 ratio = log_ratio.exp()
                 a = b_adv[idx]
-                if cfg.norm_adv:
+                if cfg.norm_adv and len(a) > 1:  # one sample has no spread (its std is NaN)
                     a = (a - a.mean()) / (a.std() + 1e-8)
                 policy_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - cfg.clip_coef, 1 + cfg.clip_coef)).mean()
                 value_loss = 0.5 * (value - b_ret[idx]).pow(2).mean()
@@ -438,7 +447,7 @@ class PPO:
                 count += 1
         self.counters.updates += 1
         stats = {k: v / max(count, 1) for k, v in stats.items()}
-        var = b_ret.var()
+        var = b_ret.var() if n > 1 else torch.tensor(0.0)
         stats["explained_variance"] = float(1 - (b_ret - b_val).var() / var) if var > 0 else float("nan")
         stats["learning_rate"] = self.optimizer.param_groups[0]["lr"]
         return stats
@@ -498,12 +507,34 @@ class PPO:
         }  # fmt: skip
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Continue from a :meth:`state_dict` (the config must describe the same world and network)."""
+        """Continue from a :meth:`state_dict` (the config must describe the same world and network).
+
+        Raises:
+            CheckpointError: the state lacks part of a training state (a file holding only a policy, or cut
+                short), named; or its world state does not fit this run's world.
+        """
+        needed = ["model", "optimizer", "torch_generator", "torch_rng", "world", "frame_stack_buffer", "next_obs",
+                  "counters"]  # fmt: skip
+        if self.movers is not None:
+            needed += ["mover_stack_buffer", "mover_episode"]
+        missing = [k for k in needed if k not in state]
+        if missing:
+            raise CheckpointError(f"the checkpoint cannot be resumed: it lacks {missing}")
         self.model.load_state_dict(state["model"])
         self.optimizer.load_state_dict(state["optimizer"])
+        # The optimiser's state brings back the hyperparameters it was saved with; this run's config decides
+        # them (the same values when nothing was changed, so the run continues exactly).
+        for group in self.optimizer.param_groups:
+            group["eps"] = self.cfg.adam_eps
+            if not self.cfg.anneal_lr:  # annealed, the rate is set from the schedule before every update
+                group["lr"] = self.cfg.learning_rate
         self.generator.set_state(state["torch_generator"])
         torch.set_rng_state(state["torch_rng"])
-        self.world.set_state({k: (v.numpy() if isinstance(v, torch.Tensor) else v) for k, v in state["world"].items()})
+        world = {k: (v.numpy() if isinstance(v, torch.Tensor) else v) for k, v in state["world"].items()}
+        try:
+            self.world.set_state(world)
+        except ValueError as err:
+            raise CheckpointError(f"the checkpoint cannot be resumed: {err}") from err
         self.world.observe()  # refresh the COLREG classes of the restored state
         self.stack.buffer[:] = state["frame_stack_buffer"].numpy()
         self.next_obs = state["next_obs"].clone()

@@ -233,9 +233,15 @@ def test_auto_reset_ship_respawns_only_the_finished_ship():
 
 def test_bad_actions_are_rejected():
     w = world(2)
-    for bad in (np.full((2, 1), 5), np.full((2, 1), -1), np.full((2, 1), 1.5), np.zeros((1, 1), int)):
-        with pytest.raises(ValueError, match="actions"):
-            w.step(bad)
+    bad_ones = (np.full((2, 1), 5), np.full((2, 1), -1), np.full((2, 1), 1.5), np.zeros((1, 1), int),
+                np.ones((2, 1), bool), np.full((2, 1), np.nan), np.full((2, 1), "1"))  # fmt: skip
+    for bad in bad_ones:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a clear ValueError, not a numpy cast warning first
+            with pytest.raises(ValueError, match="actions"):
+                w.step(bad)
+    w.step(np.full((2, 1), 3.0))  # integer-valued floats are the integers they hold
+    assert (w.rudder[:, 0] == -5.0).all()
 
 
 def test_soak_1e5_random_steps():

@@ -199,6 +199,38 @@ def test_load_policy_errors_name_the_file_and_problem(tmp_path):
         load_policy(mismatched)
 
 
+def test_resuming_a_checkpoint_without_a_training_state_names_what_it_lacks():
+    ppo = PPO(TINY)
+    ppo.iteration()
+    full = ppo.state_dict()
+    for key in ("optimizer", "world", "torch_generator", "next_obs"):
+        state = {k: v for k, v in full.items() if k != key}
+        with pytest.raises(CheckpointError, match=rf"cannot be resumed: it lacks \['{key}'\]"):
+            PPO(TINY).load_state_dict(state)
+    state = copy.deepcopy(full)
+    del state["world"]["rng"]
+    with pytest.raises(CheckpointError, match=r"world state lacks field\(s\) \['rng'\]"):
+        PPO(TINY).load_state_dict(state)
+    state = copy.deepcopy(full)
+    del state["world"]["heading"]
+    with pytest.raises(CheckpointError, match=r"\['heading'\]"):
+        PPO(TINY).load_state_dict(state)
+
+
+def test_resume_takes_the_configured_adam_eps_and_constant_learning_rate():
+    # The optimiser's saved state carries its hyperparameters; a resumed run uses its own config's.
+    cfg = dataclasses.replace(TINY, anneal_lr=False, learning_rate=1e-3)
+    ppo = PPO(cfg)
+    ppo.iteration()
+    state = ppo.state_dict()
+    changed = PPO(dataclasses.replace(cfg, learning_rate=1e-5, adam_eps=1e-3))
+    changed.load_state_dict(state)
+    assert [(g["lr"], g["eps"]) for g in changed.optimizer.param_groups] == [(1e-5, 1e-3)]
+    same = PPO(cfg)
+    same.load_state_dict(state)  # nothing changed: the saved values, so the run continues exactly
+    assert [(g["lr"], g["eps"]) for g in same.optimizer.param_groups] == [(1e-3, cfg.adam_eps)]
+
+
 def test_atomic_save_leaves_no_partial_file(tmp_path, monkeypatch):
     target = tmp_path / "latest.pt"
     save_checkpoint({"format": "x"}, target)
@@ -222,6 +254,19 @@ def test_atomic_save_leaves_no_partial_file(tmp_path, monkeypatch):
 def test_invalid_ppo_config(field, value):
     with pytest.raises(ValueError, match=field):
         PPOConfig(**{field: value})
+
+
+def test_minibatches_of_one_sample_are_refused_and_a_lone_sample_never_poisons_the_weights():
+    with pytest.raises(ValueError, match="at least 2 per minibatch"):
+        PPOConfig(n_envs=1, rollout_steps=4, n_minibatches=4)
+    # In the shared world a batch holds only the ships at sea: a minibatch can still come down to one
+    # sample; its advantage is then used as it is rather than normalised to NaN.
+    ppo = PPO(dataclasses.replace(TINY, n_envs=1, rollout_steps=4, n_minibatches=2))
+    ppo.collect()
+    ppo.valid[:] = False
+    ppo.valid[0, 0] = True
+    ppo.update()
+    assert all(torch.isfinite(p).all() for p in ppo.model.parameters())
 
 
 def test_paper_preset_is_spec_section_8():

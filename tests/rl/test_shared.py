@@ -16,7 +16,7 @@ from marine_pz.core.dynamics import apply_actions
 from marine_pz.core.scenario import load_scenario
 from marine_pz.core.world import World
 from marine_pz.eval import GoalSeeker, run_episodes
-from marine_pz.rl import PPO, PRESETS, SHARED_PRESETS, Policy, PolicyMovers, save_checkpoint
+from marine_pz.rl import PPO, PRESETS, SHARED_PRESETS, Policy, PolicyMovers, load_checkpoint, save_checkpoint
 from marine_pz.rl.networks import ActorCritic
 from marine_pz.rl.ppo import env_config_of
 
@@ -175,6 +175,19 @@ def test_mover_policy_errors(checkpoint, tmp_path):
         marine_pz.parallel_env(mover_policy=tmp_path / "missing.pt")
 
 
+def test_mover_policy_refuses_a_world_that_builds_other_grids(checkpoint):
+    # The traffic policy steers on its own grids: a world with another encoding or horizon would feed it
+    # inputs it was never trained on.
+    trained = load_checkpoint(checkpoint)["env_config"]
+    with pytest.raises(ValueError, match=rf"'colregs': \({trained['colregs']}, {not trained['colregs']}\)"):
+        marine_pz.parallel_env(mover_policy=checkpoint, colregs=not trained["colregs"])
+    with pytest.raises(ValueError, match=r"'horizon': \(120.0, 100.0\)"):
+        PPO(dataclasses.replace(TINY, mover_policy=str(checkpoint), n_movers=1)).movers.reset(
+            World(EnvConfig.from_flat(n_movers=1, mover_behavior="policy", horizon=100.0), 1)
+        )
+    marine_pz.parallel_env(mover_policy=checkpoint, colregs=trained["colregs"], max_steps=50)  # other fields: fine
+
+
 def test_scenario_policy_movers(checkpoint):
     ships = [{"role": "agent", "x": 175, "y": 40, "heading": 0, "speed": 3, "goal": [175, 310]},
              {"role": "mover", "behavior": "policy", "x": 175, "y": 300, "heading": 180, "speed": 3,
@@ -229,24 +242,20 @@ def test_policy_mover_goals_in_an_arena_too_small_fail_clearly():
         World(config, 1, rng=np.random.default_rng(0)).reset()
 
 
-def test_learning_rate_anneals_by_samples_to_zero_and_never_below():
+def test_learning_rate_anneals_by_samples_from_the_full_rate_and_never_to_zero():
     # Fewer valid samples than rows per update (finished ships wait for their environment): the schedule
-    # must follow the agent-steps actually collected, ending at 0, never negative.
+    # must follow the agent-steps actually collected before each batch: the first update at the full rate,
+    # each later one at the fraction of the budget left when its batch began, the last one above 0.
     cfg = dataclasses.replace(TINY, total_steps=1500)
     ppo = PPO(cfg)
-    rates = []
+    rates, starts = [], []
     while ppo.counters.global_step < cfg.total_steps:
+        starts.append(ppo.counters.global_step)
         ppo.iteration()
         rates.append(ppo.optimizer.param_groups[0]["lr"])
     assert len(rates) > cfg.total_steps / (cfg.n_envs * cfg.n_agents * cfg.rollout_steps) + 1  # updates < batch
-    assert all(b <= a for a, b in itertools.pairwise(rates)) and rates[-1] == 0.0 and rates[0] > 0
-    np.testing.assert_allclose(rates[0], cfg.learning_rate * (1 - ppo_steps_after_first(cfg) / cfg.total_steps))
-
-
-def ppo_steps_after_first(cfg) -> int:
-    ppo = PPO(cfg)
-    ppo.collect()
-    return ppo.counters.global_step
+    assert all(b <= a for a, b in itertools.pairwise(rates)) and rates[0] == cfg.learning_rate and rates[-1] > 0
+    np.testing.assert_allclose(rates, [cfg.learning_rate * (1 - s / cfg.total_steps) for s in starts])
 
 
 def test_shaped_training_resumes_exactly_and_logs_its_violations(tmp_path):

@@ -16,7 +16,8 @@ from marine_pz.eval.protocol import GOAL, SHIP, STATIC, TIMEOUT, WALL
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ["--n-envs", "8", "--rollout-steps", "16", "--hidden", "16", "16", "--torch-threads", "1", "--no-progress",
         "--eval-every-s", "0"]  # fmt: skip
-EVAL_KEYS = {"density", "episodes", "excluded", "accuracy", "accuracy_all", "mean_steps", "ship_collision",
+EVAL_KEYS = {"density", "episodes", "excluded", "accuracy", "accuracy_all", "mean_steps", "mean_steps_all",
+             "ship_collision_all", "static_collision_all", "wall_collision_all", "timeout_all", "ship_collision",
              "static_collision", "wall_collision", "timeout"}  # fmt: skip
 
 
@@ -55,6 +56,28 @@ def test_resume_continues_the_run(trained, tmp_path):
     assert [int(r["global_step"]) for r in rows] == [128, 256, 384, 512]
     assert rows[2]["entropy"] != ""  # the stale row is gone, the resumed run wrote its own
     assert "n_envs=8" in proc.stdout  # the run's own config came back from the checkpoint
+
+
+def test_a_resumed_log_is_on_disk_before_the_first_new_row(tmp_path):
+    # A run killed (SIGKILL) right after resuming, before it appends a row, must not lose its history: the
+    # kept rows replace the file before the log is handed back.
+    sys.path.insert(0, str(ROOT / "training"))
+    from common import CSV_FIELDS, RunLog
+
+    path = tmp_path / "progress.csv"
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=CSV_FIELDS)
+        writer.writeheader()
+        writer.writerows({"update": u, "global_step": 100 * u} for u in (1, 2, 3, 4))
+    log = RunLog(tmp_path, resume_step=300)  # the checkpoint was written at step 300; row 4 is stale
+    try:
+        on_disk = list(csv.DictReader(path.open()))  # what a kill at this point would leave
+        assert [int(r["global_step"]) for r in on_disk] == [100, 200, 300]
+        log.write({"update": 4, "global_step": 400})
+        assert [int(r["global_step"]) for r in csv.DictReader(path.open())] == [100, 200, 300, 400]
+    finally:
+        log.close()
+    assert not (tmp_path / "progress.csv.tmp").exists()
 
 
 def test_single_agent_help_lists_the_fields():
@@ -109,6 +132,7 @@ def test_outcome_counting_on_hand_built_episodes():
     assert r["accuracy"] == pytest.approx(100 * 2 / 6) and r["accuracy_all"] == pytest.approx(100 * 3 / 7)
     for key in ("ship_collision", "static_collision", "wall_collision", "timeout"):
         assert r[key] == pytest.approx(100 / 6)
+        assert r[f"{key}_all"] == pytest.approx(100 / 7)  # SPEC §7: every figure also without the exclusion
     assert r["mean_steps"] == pytest.approx((40 + 55 + 30 + 25 + 60 + 300) / 6)
     assert r["mean_steps_all"] == pytest.approx(steps.mean())
     with pytest.raises(ValueError, match="1-D"):
@@ -150,6 +174,10 @@ def test_shared_ppo_resumes_and_refuses_one_agent(shared):
     assert steps == sorted(steps) and len(set(steps)) == len(steps) and steps[-1] >= 1200
     proc = run("training/shared_ppo.py", "--n-agents", "1", "--no-progress")
     assert proc.returncode != 0 and "single_agent.py" in proc.stderr
+    proc = run("training/shared_ppo.py", "--eval-density", "5", "--no-progress")  # would be ignored: refused
+    assert proc.returncode != 0 and "--eval-density" in proc.stderr
+    proc = run("training/shared_ppo.py", "--resume", str(shared / "latest.pt"), "--preset", "paper")
+    assert proc.returncode != 0 and "--preset does not apply with --resume" in proc.stderr
 
 
 @pytest.mark.parametrize("n_agents", [4, 8])
@@ -162,6 +190,9 @@ def test_evaluate_shared_json(shared, n_agents):
     assert r["n_agents"] == n_agents and r["agent_episodes"] == 6 * n_agents and r["episodes"] == 6
     total = r["accuracy"] + r["ship_ship_collision"] + r["static_collision"] + r["wall_collision"] + r["timeout"]
     assert total == pytest.approx(100.0)
+    every = ("accuracy_all", "ship_ship_collision_all", "static_collision_all", "wall_collision_all", "timeout_all")
+    assert sum(r[k] for k in every) == pytest.approx(100.0)  # over every agent-episode, the short ones too
+    assert "ship_collision" not in r and "ship_collision_all" not in r
     assert set(r["compliance_by_class"]) == {"head_on", "give_way", "overtaking", "stand_on"}
     assert r["encounters"]["total"] == sum(r["encounters"][k] for k in r["compliance_by_class"])
     split = r["head_on_by_side_at_start"]
