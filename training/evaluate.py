@@ -125,10 +125,11 @@ def evaluate(args: argparse.Namespace, config: EnvConfig, controller, movers) ->
 
 
 def evaluate_single(args: argparse.Namespace) -> list[dict]:
-    controller, movers, colregs = make_controller(args), make_movers(args), trained_colregs(args)
+    movers, colregs = make_movers(args), trained_colregs(args)
     behavior = "random" if movers is None else "policy"
     results = []
     for k in args.density:
+        controller = make_controller(args)  # per density: a random baseline's draws do not depend on the others
         if k < 0:
             raise SystemExit(f"--density must be non-negative, got {k}")
         if movers is not None and k == 0:

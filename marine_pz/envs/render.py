@@ -151,7 +151,11 @@ def draw_world_state(
     cfg, e = world.config, env_index
     w, g = cfg.world, cfg.grid
     A = world.n_agents
+    if not 0 <= e < world.n_envs:
+        raise ValueError(f"env_index must be in [0, {world.n_envs}), got {env_index!r}")
     focus = focus_agent(world, e) if focus is None else int(focus)
+    if not 0 <= focus < A:
+        raise ValueError(f"focus must be an agent index in [0, {A}), got {focus!r}")
     r_hit = w.hitbox_radius
     x, y, heading, speed = world.x[e], world.y[e], world.heading[e], world.speed[e]  # (N,) m, m, deg, m/s
     alive = world.alive[e]

@@ -248,3 +248,15 @@ def test_heading_convention_of_hulls():
 
     tips = _hull_polygons(np.zeros(4), np.zeros(4), np.array([0.0, 90.0, 180.0, 270.0]), 10.0)[:, 0]
     np.testing.assert_allclose(tips, [[0, 9], [9, 0], [0, -9], [-9, 0]], atol=1e-9)
+
+
+def test_draw_world_names_a_bad_focus_or_environment():
+    import matplotlib.pyplot as plt
+
+    world = World(EnvConfig.from_flat(n_agents=2), 1, rng=np.random.default_rng(0))
+    world.reset()
+    _, ax = plt.subplots()
+    with pytest.raises(ValueError, match=r"focus must be an agent index in \[0, 2\), got 5"):
+        draw_world(ax, world, focus=5)
+    with pytest.raises(ValueError, match=r"env_index must be in \[0, 1\), got 3"):
+        draw_world(ax, world, env_index=3)

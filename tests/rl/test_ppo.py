@@ -231,6 +231,17 @@ def test_resume_takes_the_configured_adam_eps_and_constant_learning_rate():
     assert [(g["lr"], g["eps"]) for g in same.optimizer.param_groups] == [(1e-3, cfg.adam_eps)]
 
 
+def test_a_saved_checkpoint_is_an_ordinary_file_for_the_umask(tmp_path):
+    import os
+
+    umask = os.umask(0o022)
+    try:
+        path = save_checkpoint({"format": "x"}, tmp_path / "latest.pt")
+    finally:
+        os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o644  # not mkstemp's private 0600
+
+
 def test_atomic_save_leaves_no_partial_file(tmp_path, monkeypatch):
     target = tmp_path / "latest.pt"
     save_checkpoint({"format": "x"}, target)

@@ -117,6 +117,16 @@ def test_evaluate_baselines(policy):
         assert r["accuracy"] > 50  # steering at the goal already wins most episodes
 
 
+def test_a_density_s_figures_do_not_depend_on_the_other_densities_listed():
+    def density_3(*densities: str) -> dict:
+        proc = run("training/evaluate.py", "--policy", "random", "--episodes", "30", "--density", *densities, "--json")
+        assert proc.returncode == 0, proc.stderr
+        (row,) = [r for r in json.loads(proc.stdout.strip().splitlines()[-1]) if r["density"] == 3]
+        return {k: v for k, v in row.items() if k != "seconds"}
+
+    assert density_3("3") == density_3("1", "3")
+
+
 def test_evaluate_bad_checkpoint(tmp_path):
     bad = tmp_path / "bad.pt"
     bad.write_text("hello")
