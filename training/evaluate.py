@@ -127,9 +127,12 @@ def evaluate(args: argparse.Namespace, config: EnvConfig, controller, movers) ->
 def evaluate_single(args: argparse.Namespace) -> list[dict]:
     movers, colregs = make_movers(args), trained_colregs(args)
     behavior = "random" if movers is None else "policy"
+    # One controller for every density, except the random baseline's, drawn afresh for each density so that
+    # its figures do not depend on the other densities listed.
+    shared = None if args.policy == "random" else make_controller(args)
     results = []
     for k in args.density:
-        controller = make_controller(args)  # per density: a random baseline's draws do not depend on the others
+        controller = shared if shared is not None else make_controller(args)
         if k < 0:
             raise SystemExit(f"--density must be non-negative, got {k}")
         if movers is not None and k == 0:

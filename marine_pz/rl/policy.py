@@ -115,9 +115,8 @@ def load_policy(path: str | os.PathLike, deterministic: bool = True, seed: int =
     )  # fmt: skip
 
 
-def _grid_fields() -> tuple[str, ...]:
-    """The flat config fields that shape what a ship sees: the grid's and the COLREG encoding's."""
-    return tuple(f.name for section in (GridConfig, ColregConfig) for f in dataclasses.fields(section))
+_GRID_FIELDS = tuple(f.name for section in (GridConfig, ColregConfig) for f in dataclasses.fields(section))
+"""The flat config fields that shape what a ship sees: the grid's and the COLREG encoding's."""
 
 
 class PolicyMovers:
@@ -148,7 +147,7 @@ class PolicyMovers:
         if trained is None:  # a Policy built in memory: nothing to compare with
             return
         here = config.to_flat()
-        differ = {k: (trained[k], here[k]) for k in _grid_fields() if k in trained and trained[k] != here[k]}
+        differ = {k: (trained[k], here[k]) for k in _GRID_FIELDS if k in trained and trained[k] != here[k]}
         if differ:
             raise ValueError(
                 f"the mover policy was trained on other grids than this world builds (trained, world): {differ}"
