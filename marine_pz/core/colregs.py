@@ -48,6 +48,7 @@ CLASS_NAMES: tuple[str | None, ...] = (None, "head_on", "overtaking", "give_way"
 
 _EPS = 1e-9
 _ANGLE_TOL = 1e-6  # deg
+_NEG_SIN_TOL = -math.sin(math.radians(_ANGLE_TOL))
 
 
 def wrap180(angle: np.ndarray) -> np.ndarray:
@@ -86,7 +87,6 @@ def classify_batch(
     cos_h, sin_h = np.cos(own_rad), np.sin(own_rad)
     ex = dx * cos_h - dy * sin_h
     ey = dx * sin_h + dy * cos_h
-    beta = np.degrees(np.arctan2(ex, ey))  # relative bearing, (-180, 180]
     d_psi = wrap180(target_heading - own_heading)
     phi = np.deg2rad(d_psi)
     wx, wy = np.sin(phi), np.cos(phi)  # the target's course, ego frame
@@ -108,8 +108,11 @@ def classify_batch(
     converge = crossing & (a > 0.0) & (q <= 0.0) & (a <= horizon)
 
     # Target on either bow (|β| <= 90°) on a converging course: starboard (β >= 0) gives way, port stands on.
-    bow_converging = (np.abs(beta) <= cfg.give_way_bearing_max + _ANGLE_TOL) & converge
-    starboard = beta >= -_ANGLE_TOL
+    # No arctangent: with cos β = ey/r and sin β = ex/r, |β| <= bmax + tol iff ey >= r·cos(bmax + tol), and
+    # β >= -tol iff ex >= -r·sin(tol) (every β but those within tol of dead astern).
+    bow_cos = math.cos(math.radians(min(cfg.give_way_bearing_max + _ANGLE_TOL, 180.0)))
+    bow_converging = (ey >= r * bow_cos) & converge
+    starboard = ex >= r * _NEG_SIN_TOL
     give_way = starboard & bow_converging
     stand_on = np.greater(bow_converging, starboard) | overtaken  # converging on the port bow, or overtaken
 

@@ -70,4 +70,5 @@ def advance_position(
     ``x += s·Δt·sin(ψ)``, ``y += s·Δt·cos(ψ)`` (x east, y north, ψ clockwise from north).
     """
     psi = np.deg2rad(heading)
-    return x + speed * dt * np.sin(psi), y + speed * dt * np.cos(psi)
+    run = speed * dt
+    return x + run * np.sin(psi), y + run * np.cos(psi)

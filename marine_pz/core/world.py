@@ -132,6 +132,8 @@ class World:
         self.outcome = np.zeros((E, A), dtype=np.int8)  # final outcome of each agent's episode
         self._eye = np.eye(A, N, dtype=bool)  # agent i is moving ship i
         self._not_self = ~self._eye
+        self._hit = np.zeros((E, A, len(_FIRST_OUTCOME)), dtype=bool)  # scratch of _check_outcomes
+        self._hit[..., -1] = True
         # The (agent, other moving ship) pairs: agent a's k-th other ship is moving ship pair_others[a, k].
         others = [[j for j in range(N) if j != a] for a in range(A)]
         self.pair_others = np.array(others, dtype=np.intp).reshape(A, N - 1)
@@ -409,16 +411,17 @@ class World:
 
         outcome = self._check_outcomes(alive)
         ended = outcome != RUNNING
-        self.outcome[ended] = outcome[ended]
-        self.alive = alive & ~ended
+        np.copyto(self.outcome, outcome, where=ended)
+        self.alive = np.greater(alive, ended)  # alive and not ended
         reward, violations = self._reward_of[outcome], None
         if self.encounters is not None:
             violations = self._judge_encounters(alive, ended)
             reward = reward - np.float32(self.config.episode.colreg_penalty) * violations.astype(np.float32)
+        truncated = outcome == TIMEOUT
         result = StepResult(
             reward=reward,
-            terminated=ended & (outcome != TIMEOUT),
-            truncated=outcome == TIMEOUT,
+            terminated=np.greater(ended, truncated),  # ended, not by timeout
+            truncated=truncated,
             outcome=outcome,
             steps=self.steps.copy(),
             env_done=~np.logical_or.reduce(self.alive, axis=1),
@@ -499,14 +502,13 @@ class World:
         # One column per condition in SPEC §4's order, after "not alive" and before "none": each agent's
         # outcome is that of its first true column.
         ax, ay = ax[..., 0], ay[..., 0]
-        hit = np.empty((*alive.shape, len(_FIRST_OUTCOME)), dtype=bool)
+        hit = self._hit  # its last column, "none", is always true
         np.logical_not(alive, out=hit[..., 0])
         np.greater(np.maximum(np.abs(ax - half), np.abs(ay - half)), half, out=hit[..., 1])  # wall
         np.logical_or.reduce(near[:, :, :S], axis=-1, out=hit[..., 2])  # static
         np.logical_or.reduce(near[:, :, S:], axis=-1, out=hit[..., 3])  # ship
         np.less_equal((ax - self.goal_x) ** 2 + (ay - self.goal_y) ** 2, w.goal_radius**2, out=hit[..., 4])  # goal
         np.greater_equal(self.steps, self.config.episode.max_steps, out=hit[..., 5])  # timeout
-        hit[..., 6] = True
         return _FIRST_OUTCOME[hit.argmax(axis=-1)]
 
     # ------------------------------------------------------------------ observing
@@ -526,19 +528,19 @@ class World:
         self.pair_in_horizon = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
         return grids
 
-    def _observe_alone(self, cols: np.ndarray) -> np.ndarray:
-        """:meth:`observe` when there are no movers and at most one agent, ``cols`` (0 or 1 index), is left in
+    def _observe_alone(self, live: np.ndarray) -> np.ndarray:
+        """:meth:`observe` when there are no movers and at most one agent, ``live`` (0 or 1 index), is left in
         every environment: it sees no moving ship, so its grid is built against no other ship, without the
         per-pair work (the same values: the points of a ship that has left all fall in the dump bin). Most
         episodes of a world of agents end this way."""
-        self.pair_classes = np.zeros_like(self.pair_classes)
-        self.pair_in_horizon = np.zeros_like(self.pair_in_horizon)
+        self.pair_classes = np.zeros(self.pair_classes.shape, dtype=np.int8)
+        self.pair_in_horizon = np.zeros(self.pair_in_horizon.shape, dtype=bool)
         grids = np.zeros((self.n_envs, self.n_agents, self.layout.n_cells), dtype=np.float32)
-        if len(cols):
-            no_others = np.empty((len(cols), 0), dtype=np.intp)
-            grids[:, cols] = self._grids_of(
-                cols, no_others, self.goal_x[:, cols], self.goal_y[:, cols], self.alive[:, cols]
-            )[0]
+        if len(live):
+            col = slice(int(live[0]), int(live[0]) + 1)  # a slice: views, not copies, of the agent's arrays
+            no_others = np.empty((1, 0), dtype=np.intp)
+            goal_x, goal_y, active = self.goal_x[:, col], self.goal_y[:, col], self.alive[:, col]
+            grids[:, col] = self._grids_of(col, no_others, goal_x, goal_y, active)[0]
         return grids
 
     @property

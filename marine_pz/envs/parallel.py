@@ -259,15 +259,17 @@ class MarineParallelEnv(ParallelEnv):
         result = self.world.step(act, self._movers(self.world) if self._movers is not None else None)
         self._grids = self.world.observe()
         grids = self._grids[0]
-        idx = [index[a] for a in acting]
-        obs = {a: grids[i] for a, i in zip(acting, idx, strict=True)}  # views of this step's fresh grids
         reward, term, trunc = result.reward[0].tolist(), result.terminated[0].tolist(), result.truncated[0].tolist()
-        rewards = {a: reward[i] for a, i in zip(acting, idx, strict=True)}
-        terminations = {a: term[i] for a, i in zip(acting, idx, strict=True)}
-        truncations = {a: trunc[i] for a, i in zip(acting, idx, strict=True)}
-        infos = self._infos(acting)
         alive = self.world.alive[0].tolist()
-        self.agents = [a for a, i in zip(acting, idx, strict=True) if alive[i]]
+        obs, rewards, terminations, truncations, still = {}, {}, {}, {}, []
+        for a in acting:
+            i = index[a]
+            obs[a] = grids[i]  # a view of this step's fresh grids
+            rewards[a], terminations[a], truncations[a] = reward[i], term[i], trunc[i]
+            if alive[i]:
+                still.append(a)
+        infos = self._infos(acting)
+        self.agents = still
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
