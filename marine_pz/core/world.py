@@ -520,9 +520,9 @@ class World:
         """
         A, others = self.n_agents, self.pair_others
         if not self.n_movers:
-            live = np.flatnonzero(self.alive.any(axis=0))  # agents alive in some environment
-            if len(live) <= 1:
-                return self._observe_alone(live)
+            live = self.alive.any(axis=0)  # agents alive in some environment
+            if np.count_nonzero(live) <= 1:
+                return self._observe_alone(np.flatnonzero(live))
         grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, self.alive)
         self.pair_classes = codes
         self.pair_in_horizon = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
@@ -622,7 +622,8 @@ class World:
             dx, dy, self.heading[:, cols, None], self.speed[:, cols, None], heading, speed, cfg.colreg,
             cfg.grid.horizon,
         )  # fmt: skip
-        return np.where(visible, codes, colregs.NONE).astype(np.int8), visible, dx, dy, (tx, ty, heading, speed)
+        codes *= visible  # NONE (0) where not visible
+        return codes, visible, dx, dy, (tx, ty, heading, speed)
 
     @property
     def ship_names(self) -> tuple[str, ...]:

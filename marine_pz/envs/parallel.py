@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from os import PathLike
 from typing import Any, ClassVar
 
@@ -250,7 +251,7 @@ class MarineParallelEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called with no live agent: call reset() first")
         acting = self.agents
-        if len(actions) != len(acting) or not all(a in actions for a in acting):
+        if not isinstance(actions, Mapping) or actions.keys() != set(acting):
             self._refuse(actions)
         index, values = self._index, [0] * len(self.possible_agents)
         for agent, action in actions.items():
@@ -276,7 +277,9 @@ class MarineParallelEnv(ParallelEnv):
 
     def _refuse(self, actions: dict[str, Any]) -> None:
         """Raise the ValueError naming what is wrong with the keys of ``actions``: an unknown agent, a finished
-        one, or a live agent without an action."""
+        one, or a live agent without an action (a TypeError if ``actions`` is not a mapping)."""
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"actions must be a dict {{agent: action}}, got {type(actions).__name__}")
         for agent in actions:
             self._check_agent(agent)
             if agent not in self.agents:
@@ -288,7 +291,13 @@ class MarineParallelEnv(ParallelEnv):
         w = self.world
         x, y, heading, speed, rudder = (a[0].tolist() for a in (w.x, w.y, w.heading, w.speed, w.rudder))
         steps, outcome = w.steps[0].tolist(), w.outcome[0].tolist()
-        classes, seen, others = w.pair_classes[0].tolist(), w.pair_in_horizon[0].tolist(), self._other_names
+        # The ships each agent sees within its horizon: usually a few of all the pairs.
+        colregs: list[dict[str, str | None]] = [{} for _ in self.possible_agents]
+        observer, other = np.nonzero(w.pair_in_horizon[0])
+        if len(observer):
+            codes, names = w.pair_classes[0, observer, other].tolist(), self._other_names
+            for i, k, c in zip(observer.tolist(), other.tolist(), codes, strict=True):
+                colregs[i][names[i][k]] = CLASS_NAMES[c]
         infos = {}
         for a in agents:
             i = self._index[a]
@@ -300,7 +309,7 @@ class MarineParallelEnv(ParallelEnv):
                 "rudder": rudder[i],
                 "steps": steps[i],
                 "outcome": OUTCOME_NAMES[outcome[i]],
-                "colregs": {n: CLASS_NAMES[c] for n, c, v in zip(others[i], classes[i], seen[i], strict=True) if v},
+                "colregs": colregs[i],
             }
         return infos
 

@@ -127,6 +127,14 @@ def test_bad_actions_name_the_problem(actions, message):
         env.step(actions)
 
 
+@pytest.mark.parametrize("actions", [[0], (0,), np.array([0]), 0])
+def test_actions_that_are_not_a_mapping_are_refused(actions):
+    env = marine_pz.parallel_env()
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match="actions must be a dict"):
+        env.step(actions)
+
+
 def test_actions_for_finished_agents_are_refused():
     env = marine_pz.parallel_env(n_agents=2, n_movers=0, n_static=0)
     env.reset(seed=0)
