@@ -257,7 +257,7 @@ class MarineParallelEnv(ParallelEnv):
         for agent, action in actions.items():
             values[index[agent]] = _action_value(agent, action)
         act = np.array([values], dtype=np.int64)
-        result = self.world.step(act, self._movers(self.world) if self._movers is not None else None)
+        result = self.world._advance(act, self._movers(self.world) if self._movers is not None else None)
         self._grids = self.world.observe()
         grids = self._grids[0]
         reward, term, trunc = result.reward[0].tolist(), result.terminated[0].tolist(), result.truncated[0].tolist()

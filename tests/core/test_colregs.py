@@ -149,6 +149,27 @@ def test_head_on_tolerance_allows_the_papers_literal_reading():
     assert classify(OWN, target, EnvConfig.from_flat(head_on_tolerance=40)) == "head_on"
 
 
+@pytest.mark.parametrize(
+    ("bearing_max", "bearing", "heading", "expected"),
+    [
+        (45, 44, 270, "give_way"),
+        (45, 45, 270, "give_way"),  # the boundary is inside
+        (45, 46, 270, None),
+        (45, -44, 90, "stand_on"),
+        (45, -46, 90, None),
+        (90, 100, 315, None),  # abaft the beam
+        (120, 100, 315, "give_way"),
+        (100, 100, 315, "give_way"),
+        (120, -100, 45, "stand_on"),
+    ],
+)
+def test_give_way_bearing_max_bounds_the_crossing_sector(bearing_max, bearing, heading, expected):
+    # Converging courses that cross the own track ahead, within the horizon: only the bearing decides.
+    x, y = at(bearing, 60)
+    target = {"x": x, "y": y, "heading": heading, "speed": 3.0}
+    assert classify(OWN, target, EnvConfig.from_flat(give_way_bearing_max=bearing_max)) == expected
+
+
 def test_classify_names_missing_keys():
     with pytest.raises(ValueError, match="speed"):
         classify({"x": 0, "y": 0, "heading": 0}, {"x": 0, "y": 1, "heading": 0, "speed": 1})
