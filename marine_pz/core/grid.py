@@ -160,25 +160,27 @@ class GridLayout:
         or falls in no kept cell."""
         ex, ey = np.asarray(ex, dtype=np.float32), np.asarray(ey, dtype=np.float32)
         out = np.empty(ex.shape, dtype=np.int64)
-        self._cell_index_into(np.stack([ex.ravel(), ey.ravel()]), out.reshape(-1), _Scratch(ex.size))
+        self._cell_index_into(ex.ravel(), ey.ravel(), out.reshape(-1), _Scratch(ex.size))
         return out
 
-    def _cell_index_into(self, exy: np.ndarray, out: np.ndarray, tmp: _Scratch) -> None:
-        """:meth:`cell_index` of ``(2, K)`` float32 points (rows x and y) into ``out`` (``(K,)`` int64), with
-        scratch buffers ``tmp``. Both coordinates go through each step in one call."""
-        h2, d, shifts, corner_shifts, stride = self._index_scalars
-        uv, r2, within, iu = tmp.uv, tmp.r2, tmp.within, tmp.iu
-        np.multiply(exy, exy, out=uv)
-        np.add(uv[0], uv[1], out=r2)
+    def _cell_index_into(self, ex: np.ndarray, ey: np.ndarray, out: np.ndarray, tmp: _Scratch) -> None:
+        """:meth:`cell_index` of 1-D float32 points into ``out`` (int64), with scratch buffers ``tmp``."""
+        h2, d, u_shift, v_shift, corner_shifts, stride = self._index_scalars
+        u, v, r2, within, iu = tmp.u, tmp.v, tmp.r2, tmp.within, tmp.iu
+        np.multiply(ex, ex, out=r2)
+        np.multiply(ey, ey, out=u)
+        r2 += u
         np.less_equal(r2, h2, out=within)
         if self.config.grid.cell_mapping == "floor":
             # u = (x + h)/d and v = (y + h + d)/d (+1: row 0 of the lookup is the dump), shifted before the
             # division: on a square's edge x + h is an exact multiple of d, whose correctly rounded quotient
             # is that integer, so the point stays in the square it bounds from below.
-            np.add(exy, shifts, out=uv)
-            uv /= d
+            np.add(ex, u_shift, out=u)
+            np.add(ey, v_shift, out=v)
+            u /= d
+            v /= d
         else:  # Algorithm 3: sign(m) · closestMultiple(|m|, d) is the lower corner of the cell.
-            for src, dst, shift in zip(exy, uv, corner_shifts, strict=True):
+            for src, dst, shift in zip((ex, ey), (u, v), corner_shifts, strict=True):
                 np.abs(src, out=dst)
                 dst /= d
                 dst += np.float32(0.5)
@@ -187,8 +189,8 @@ class GridLayout:
                 dst += shift
         # Within the horizon u, v are in [0, n] and the square's lookup index ix·(n+1) + iy + 1 is in range;
         # every other point is sent to index 0, the dump. Float32 holds these integers exactly.
-        np.floor(uv, out=uv)
-        u, v = uv
+        np.floor(u, out=u)
+        np.floor(v, out=v)
         u *= stride
         u += v
         u *= within
@@ -197,13 +199,11 @@ class GridLayout:
 
 
 def _index_scalars(g) -> tuple:
-    """:attr:`GridLayout._index_scalars` of a grid config: h², d, the floor mapping's shifts h and h + d of x
-    and y (a ``(2, 1)`` column), the corner mapping's two shifts h/d and h/d + 1, and the lookup's row
-    stride n + 1 (all float32)."""
+    """:attr:`GridLayout._index_scalars` of a grid config: h², d, the floor mapping's shifts h and h + d,
+    the corner mapping's two shifts h/d and h/d + 1, and the lookup's row stride n + 1 (all float32)."""
     h, d = np.float32(g.horizon), np.float32(g.cell_size)
-    shifts = np.array([[h], [np.float32(g.horizon + g.cell_size)]], dtype=np.float32)
     corner_shifts = tuple(np.float32(g.horizon / g.cell_size + shift) for shift in (0.0, 1.0))
-    return h * h, d, shifts, corner_shifts, np.float32(g.cells_per_side + 1)
+    return h * h, d, h, np.float32(g.horizon + g.cell_size), corner_shifts, np.float32(g.cells_per_side + 1)
 
 
 _FAR = np.float32(1e6)  # where unseen points are moved, far beyond any horizon
@@ -349,7 +349,7 @@ def _build_block(layout: GridLayout, out: np.ndarray | None, arrays: tuple) -> n
         K, owners = _draw_predictions(layout, ws, ex, ey, n0, own_heading, ship_heading, ship_speed, ship_class)
     weights = ws.weights[:K]  # float64, each weight plus ws.tally (see below)
     flat = ws.flat[:K]
-    layout._cell_index_into(ws.exy[:, :K], flat, ws.scratch.head(K))
+    layout._cell_index_into(ws.ex[:K], ws.ey[:K], flat, ws.scratch.head(K))
     if owners is None:
         flat += ws.owner_all
     else:
@@ -439,18 +439,16 @@ class _Scratch:
     """Scratch buffers of :meth:`GridLayout._cell_index_into` for K points."""
 
     def __init__(self, k: int) -> None:
-        self.uv = np.empty((2, k), np.float32)
-        self.r2 = np.empty(k, np.float32)
+        self.u, self.v, self.r2 = (np.empty(k, np.float32) for _ in range(3))
         self.iu = np.empty(k, np.intp)
         self.within = np.empty(k, bool)
 
     def head(self, k: int) -> _Scratch:
         """The same buffers cut to their first ``k`` entries (these buffers when that is all of them)."""
-        if k == len(self.r2):
+        if k == len(self.u):
             return self
         view = object.__new__(_Scratch)
-        view.uv = self.uv[:, :k]
-        for name in ("r2", "iu", "within"):
+        for name in ("u", "v", "r2", "iu", "within"):
             setattr(view, name, getattr(self, name)[:k])
         return view
 
@@ -465,8 +463,7 @@ class _Workspace:
         n0 = E * A * (1 + S + M)
         K = n0 + E * A * M * 3 * P  # points per call
         self.features = np.empty((E * A * M, 3), np.float32)
-        self.exy = np.empty((2, K), np.float32)  # every point's ego-frame x and y
-        self.ex, self.ey = self.exy
+        self.ex, self.ey = np.empty(K, np.float32), np.empty(K, np.float32)
         # The tally T: a power of two above twice the most weights one cell can get (every point and a wall).
         self.tally = float(2 ** int(np.ceil(np.log2(2 * (K // max(E * A, 1) + 2)))))
         self.weights = np.empty(K, np.float64)
