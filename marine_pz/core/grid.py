@@ -339,14 +339,36 @@ def _build_block(layout: GridLayout, out: np.ndarray | None, arrays: tuple) -> n
     scale = np.where(dist > g.horizon, layout.relative_goal_distance / far, np.float32(1.0))
     ex[..., :1] *= scale
     ey[..., :1] *= scale
+    mx, my = ex[..., 1 + S :], ey[..., 1 + S :]  # views: the ships
     # Unseen ships, and everything of an inactive observer, are moved far beyond the horizon.
-    if M:
-        np.copyto(ex[..., 1 + S :], _FAR, where=~ship_visible)
+    np.copyto(mx, _FAR, where=~ship_visible)
     if observer_active is not None:
         np.copyto(ex, _FAR, where=~observer_active[..., None])
+
     K, owners = n0, None
-    if M:  # with no other ship (the last agent of a world of agents) there are no prediction cones
-        K, owners = _draw_predictions(layout, ws, ex, ey, n0, own_heading, ship_heading, ship_speed, ship_class)
+    if M:  # no prediction cones without another ship (the last agent of a world of agents)
+        # The prediction cones (E, A, M, 3 rays, P times). A prediction is linear in the ship's ego position
+        # and velocity, p = m + t·s·(sin, cos)(β + offset) with β its course relative to the own bow, so all
+        # of them are two small matrix products of the features [m, s·sin β, s·cos β] of each pair.
+        beta = np.deg2rad(ship_heading - own_heading[..., None])  # (E, A, M) rad
+        features = ws.features.reshape(E, A, M, 3)
+        np.multiply(ship_speed, np.sin(beta), out=features[..., 1])
+        np.multiply(ship_speed, np.cos(beta), out=features[..., 2])
+        # Only the pairs whose cone can come within the horizon get their points; the others' would all fall
+        # in the dump bin. In small worlds the test costs more numpy calls than it saves.
+        if E * A * M >= COMPACT_MIN_PAIRS:
+            pairs = _pairs_in_reach(layout, mx, my, features)
+            picked, classes, owners = ws.features[pairs], ship_class.ravel()[pairs], ws.pair_owner[pairs]
+            position, xs, ys = picked[:, 0], mx.ravel()[pairs], my.ravel()[pairs]
+        else:  # every pair, without a copy
+            picked, classes = ws.features, ship_class.ravel()
+            position, xs, ys = features[..., 0], mx, my
+        L, R = len(picked), layout.prediction_basis.shape[2]  # L pairs drawn, R = 3·P points each
+        K = n0 + L * R
+        for k, (points, m) in enumerate(((ws.ex, xs), (ws.ey, ys))):
+            position[...] = m
+            np.matmul(picked, layout.prediction_basis[k], out=points[n0:K].reshape(L, R))
+        ws.ray_weights_tallied.take(classes, axis=0, out=ws.weights[n0:K].reshape(L, R))
     weights = ws.weights[:K]  # float64, each weight plus ws.tally (see below)
     flat = ws.flat[:K]
     layout._cell_index_into(ws.ex[:K], ws.ey[:K], flat, ws.scratch.head(K))
@@ -393,46 +415,6 @@ def _build_block(layout: GridLayout, out: np.ndarray | None, arrays: tuple) -> n
         return grids.astype(np.float32)
     np.copyto(out, grids, casting="same_kind")
     return out
-
-
-def _draw_predictions(layout, ws, ex, ey, n0, own_heading, ship_heading, ship_speed, ship_class):
-    """Write the prediction points of the (observer, target) pairs after the ``n0`` single points of the
-    workspace ``ws`` (their ego-frame x, y and tallied weights), for :func:`_build_block`.
-
-    Args:
-        ex, ey: ``(E, A, 1 + S + M)`` views of the single points (the ships last, unseen ones already far).
-        own_heading: ``(E, A)``; ship_heading, ship_speed: ``(E, A, M)`` or ``(E, 1, M)``; ship_class:
-            ``(E, A, M)`` codes.
-
-    Returns:
-        ``(K, owners)``: the number of points now written, and the first bin of each drawn pair's observer
-        (None when every pair is drawn, in the workspace's order).
-    """
-    E, A, M = ship_class.shape
-    mx, my = ex[..., -M:], ey[..., -M:]  # views: the ships
-    # The prediction cones (E, A, M, 3 rays, P times). A prediction is linear in the ship's ego position and
-    # velocity, p = m + t·s·(sin, cos)(β + offset) with β its course relative to the own bow, so all of
-    # them are two small matrix products of the features [m, s·sin β, s·cos β] of each (observer, target).
-    beta = np.deg2rad(ship_heading - own_heading[..., None])  # (E, A, M) rad
-    features = ws.features.reshape(E, A, M, 3)
-    np.multiply(ship_speed, np.sin(beta), out=features[..., 1])
-    np.multiply(ship_speed, np.cos(beta), out=features[..., 2])
-    # Only the pairs whose cone can come within the horizon get their points; the others' would all fall
-    # in the dump bin. In small worlds the test costs more numpy calls than it saves.
-    if E * A * M >= COMPACT_MIN_PAIRS:
-        pairs = _pairs_in_reach(layout, mx, my, features)
-        picked, classes, owners = ws.features[pairs], ship_class.ravel()[pairs], ws.pair_owner[pairs]
-        position, xs, ys = picked[:, 0], mx.ravel()[pairs], my.ravel()[pairs]
-    else:  # every pair, without a copy
-        picked, classes, owners = ws.features, ship_class.ravel(), None
-        position, xs, ys = features[..., 0], mx, my
-    L, R = len(picked), layout.prediction_basis.shape[2]  # L pairs drawn, R = 3·P points each
-    K = n0 + L * R
-    for k, (points, m) in enumerate(((ws.ex, xs), (ws.ey, ys))):
-        position[...] = m
-        np.matmul(picked, layout.prediction_basis[k], out=points[n0:K].reshape(L, R))
-    ws.ray_weights_tallied.take(classes, axis=0, out=ws.weights[n0:K].reshape(L, R))
-    return K, owners
 
 
 class _Scratch:
