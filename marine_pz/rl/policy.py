@@ -127,7 +127,9 @@ class PolicyMovers:
     ``world.step(actions, movers(world))``.
 
     Args:
-        policy: a :class:`Policy`, or the path of a checkpoint to load one from (greedy).
+        policy: a :class:`Policy`, or the path of a checkpoint to load one from (greedy). A sampling policy
+            (``deterministic=False``) draws its samples from a generator that :meth:`reset` reseeds from the
+            world's random generator.
     """
 
     def __init__(self, policy: Policy | str | os.PathLike) -> None:
@@ -154,11 +156,15 @@ class PolicyMovers:
             )
 
     def reset(self, world) -> None:
-        """Fresh frame stacks for every policy mover of ``world`` (whose config :meth:`check` accepts)."""
+        """Fresh frame stacks for every policy mover of ``world`` (whose config :meth:`check` accepts). A
+        sampling (not greedy) policy's generator is reseeded from ``world.rng``, so that the world's seed
+        fixes the movers' samples too (``env.reset(seed=s)`` twice gives the same episode)."""
         self.check(world.config)
         self._n_envs, P = world.n_envs, world.n_policy_movers
         self.stack = self.policy.new_stack(world.n_envs * P)
         self._episode = world.episode.copy()
+        if not self.policy.deterministic:
+            self.policy.generator.manual_seed(int(world.rng.integers(2**63)))
 
     def __call__(self, world) -> np.ndarray:
         """``(E, P)`` actions of the world's policy movers for the coming step."""

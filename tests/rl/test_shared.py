@@ -164,6 +164,26 @@ def test_parallel_env_with_a_mover_policy(checkpoint):
         np.testing.assert_allclose(env.world.rudder[:, 1:], rudder)
 
 
+def test_sampling_mover_policy_follows_the_env_seed(checkpoint):
+    from marine_pz.rl import load_policy
+
+    env = marine_pz.parallel_env(mover_policy=load_policy(checkpoint, deterministic=False), n_movers=2)
+
+    def mover_track(seed):
+        env.reset(seed=seed)
+        track = []
+        for _ in range(12):
+            if not env.agents:
+                break
+            env.step({a: 0 for a in env.agents})
+            track.append(env.world.rudder[0, 1:].copy())
+        return np.array(track)
+
+    first = mover_track(5)
+    assert len(first) >= 3 and np.ptp(first) > 0  # the movers steered
+    np.testing.assert_array_equal(mover_track(5), first)  # the same seed, the same samples
+
+
 def test_mover_policy_errors(checkpoint, tmp_path):
     with pytest.raises(ValueError, match="mover_policy=PATH"):
         marine_pz.parallel_env(mover_behavior="policy")
