@@ -300,6 +300,7 @@ def set_recorded_state(world: World, records: EpisodeRecords, step: int) -> np.n
     world.x, world.y = state[..., 0].copy(), state[..., 1].copy()
     world.heading, world.speed = state[..., 2].copy(), state[..., 3].copy()
     world.alive = records.alive[step].copy()
+    world.just_ended = np.zeros_like(world.alive)  # no final grids of the episode's last step
     return world.observe()
 
 

@@ -130,6 +130,9 @@ class World:
         self.alive = np.zeros((E, A), dtype=bool)
         self.steps = np.zeros((E, A), dtype=np.int32)  # steps of each agent's current episode
         self.outcome = np.zeros((E, A), dtype=np.int8)  # final outcome of each agent's episode
+        # The agents whose episode ended in the last step: observe() still draws their final grid. reset() and
+        # set_state() clear it; code that sets the ships' arrays by hand should clear it too.
+        self.just_ended = np.zeros((E, A), dtype=bool)
         self._eye = np.eye(A, N, dtype=bool)  # agent i is moving ship i
         self._not_self = ~self._eye
         self._hit = np.zeros((E, A, len(_FIRST_OUTCOME)), dtype=bool)  # scratch of _check_outcomes
@@ -203,6 +206,7 @@ class World:
                 raise ValueError(f"world state field {name!r} has shape {value.shape}, expected {current.shape}")
             setattr(self, name, value.astype(current.dtype, copy=True))
         self.rng.bit_generator.state = state["rng"]
+        self.just_ended = np.zeros_like(self.alive)
         if self.encounters is not None:
             prefix = "encounters_"
             running = {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
@@ -222,6 +226,7 @@ class World:
             self._spawn_random(idx)
         self.rate[idx] = 0.0
         self.alive[idx] = True
+        self.just_ended[idx] = False
         self.steps[idx] = 0
         self.outcome[idx] = RUNNING
         self.episode[idx] += 1
@@ -417,6 +422,7 @@ class World:
         ended = outcome != RUNNING
         np.copyto(self.outcome, outcome, where=ended)
         self.alive = np.greater(alive, ended)  # alive and not ended
+        self.just_ended = ended.copy()
         reward, violations = self._reward_of[outcome], None
         if self.encounters is not None:
             violations = self._judge_encounters(alive, ended)
@@ -519,32 +525,43 @@ class World:
     def observe(self) -> np.ndarray:
         """The collision grid of every agent, and the COLREG class of every pair (kept in ``pair_classes``).
 
+        An agent whose episode ended in the last step gets the grid of its final state (the observation that
+        goes with its last reward, which a learner bootstrapping a truncated episode needs), though it is no
+        longer a ship the others see and has no COLREG classes of its own; agents that finished earlier get
+        all-zero grids.
+
         Returns:
-            ``(E, A, C)`` float32 grids (all zero for finished agents).
+            ``(E, A, C)`` float32 grids.
         """
         A, others = self.n_agents, self.pair_others
+        ending = np.count_nonzero(self.just_ended) > 0
+        active = self.alive | self.just_ended if ending else self.alive
         if not self.n_movers:
-            live = self.alive.any(axis=0)  # agents alive in some environment
+            live = active.any(axis=0)  # agents observing in some environment
             if np.count_nonzero(live) <= 1:
-                return self._observe_alone(np.flatnonzero(live))
-        grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, self.alive)
+                return self._observe_alone(np.flatnonzero(live), active)
+        grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, active)
+        in_horizon = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
+        if ending:  # the classes (infos, encounters) stay those of the ships at sea
+            codes *= self.alive[..., None]
+            in_horizon &= self.alive[..., None]
         self.pair_classes = codes
-        self.pair_in_horizon = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
+        self.pair_in_horizon = in_horizon
         return grids
 
-    def _observe_alone(self, live: np.ndarray) -> np.ndarray:
-        """:meth:`observe` when there are no movers and at most one agent, ``live`` (0 or 1 index), is left in
-        every environment: it sees no moving ship, so its grid is built against no other ship, without the
-        per-pair work (the same values: the points of a ship that has left all fall in the dump bin). Most
-        episodes of a world of agents end this way."""
+    def _observe_alone(self, live: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """:meth:`observe` when there are no movers and at most one agent, ``live`` (0 or 1 index), observes in
+        every environment (``active``): it sees no moving ship, so its grid is built against no other ship,
+        without the per-pair work (the same values: the points of a ship that has left all fall in the dump
+        bin). Most episodes of a world of agents end this way."""
         self.pair_classes = np.zeros(self.pair_classes.shape, dtype=np.int8)
         self.pair_in_horizon = np.zeros(self.pair_in_horizon.shape, dtype=bool)
         grids = np.zeros((self.n_envs, self.n_agents, self.layout.n_cells), dtype=np.float32)
         if len(live):
             col = slice(int(live[0]), int(live[0]) + 1)  # a slice: views, not copies, of the agent's arrays
             no_others = np.empty((1, 0), dtype=np.intp)
-            goal_x, goal_y, active = self.goal_x[:, col], self.goal_y[:, col], self.alive[:, col]
-            grids[:, col] = self._grids_of(col, no_others, goal_x, goal_y, active)[0]
+            goal_x, goal_y = self.goal_x[:, col], self.goal_y[:, col]
+            grids[:, col] = self._grids_of(col, no_others, goal_x, goal_y, active[:, col])[0]
         return grids
 
     @property

@@ -111,7 +111,10 @@ class MarineParallelEnv(ParallelEnv):
     Per agent, checked after every step in this order: leaving the arena (``wall``), a static obstacle within
     13 m (``static``), another ship within 13 m (``ship``, both ships if both are agents) — terminations —
     then the goal within 15 m (``goal``, termination) and the 300th step (``timeout``, truncation). A finished
-    agent leaves ``env.agents`` and the world; the episode ends when no agent is left.
+    agent leaves ``env.agents`` and the world; the episode ends when no agent is left. The observation
+    returned with an agent's termination or truncation is its grid at its final state (what a learner
+    bootstraps a truncated return from); from then on the other ships no longer see it. Its ``colregs``
+    info at that step is empty.
 
     ## Infos
     ``infos[agent]``: ``x``, ``y`` (m), ``heading`` (deg), ``speed`` (m/s), ``rudder`` (deg), ``outcome``

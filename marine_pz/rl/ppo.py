@@ -369,7 +369,9 @@ class PPO:
             if ended.any():
                 codes, lengths = result.outcome.reshape(R)[ended], result.steps.reshape(R)[ended]
                 self.recent.extend(zip(codes.tolist(), lengths.tolist(), strict=True))
-                self.stack.reset(ended)
+                # Every row of a restarted environment starts a new stack, those of ships that finished
+                # earlier included (their stacks hold their final grid).
+                self.stack.reset(ended | np.repeat(result.env_done, A))
             grids = world.observe().reshape(R, -1)
             self.next_obs = torch.from_numpy(self.stack.push(grids).copy())
             self.counters.global_step += int(alive.sum())

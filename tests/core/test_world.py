@@ -1,5 +1,6 @@
 """The batched simulator: spawning, movers, episode ends, determinism, auto-reset (SPEC §2-4, §9)."""
 
+import copy
 import warnings
 
 import numpy as np
@@ -146,6 +147,27 @@ def test_finished_agents_leave_the_world():
     grid = w.observe()
     assert not grid[0, 0].any()
     assert (w.classes[0, 1, 0] == 0) and not w.in_horizon[0, 1, 0]
+
+
+def test_an_agent_that_just_finished_gets_its_final_grid_once():
+    w = world(n_agents=2, n_movers=0, n_static=0)
+    place(w, 0, 0, 100, 100, heading=0, speed=1)
+    w.goal_x[0, 0], w.goal_y[0, 0] = 100.0, 110.0  # agent 0 reaches its goal at once
+    place(w, 0, 1, 130, 140, heading=200, speed=3)  # within agent 0's horizon
+    w.goal_x[0, 1], w.goal_y[0, 1] = 300.0, 300.0
+    w.step(np.zeros((1, 2), int))
+    assert w.alive[0].tolist() == [False, True]
+    grids = w.observe()
+    # The grid agent 0 would see at its final state if it were still at sea; nobody sees agent 0 any more.
+    at_sea = copy.deepcopy(w)
+    at_sea.alive[0, 0] = True
+    seen_at_sea = at_sea.observe()
+    assert grids[0, 0].any() and np.array_equal(grids[0, 0], seen_at_sea[0, 0])
+    assert not np.array_equal(grids[0, 1], seen_at_sea[0, 1])  # at sea, agent 0 is in agent 1's grid
+    assert not w.classes[0, 0].any() and not w.in_horizon[0, 0].any() and not w.in_horizon[0, 1, 0]
+    w.step(np.zeros((1, 2), int))
+    later = w.observe()
+    assert not later[0, 0].any() and later[0, 1].any()
 
 
 def test_a_world_observed_before_its_first_reset_sees_nothing_and_warns_nothing():
@@ -311,6 +333,7 @@ def test_the_last_agent_left_sees_what_the_full_build_gives_it():
     for _ in range(5):
         w.step(np.zeros((3, 4), int))
     w.alive[:] = False
+    w.just_ended[:] = False  # nobody's last step
     w.alive[0, 2], w.alive[2, 2] = True, True  # agent 2 lives on in environments 0 and 2 only
     general = w._grids_of(slice(0, 4), w.pair_others, w.goal_x, w.goal_y, w.alive)
     grids = w.observe()

@@ -135,6 +135,22 @@ def test_actions_that_are_not_a_mapping_are_refused(actions):
         env.step(actions)
 
 
+def test_a_truncated_agent_observes_its_final_state():
+    # The observation returned with a timeout is the grid of the ship where it stopped (what a learner
+    # bootstraps the truncated return from): the grid a scenario starting at that state shows at reset.
+    ships = [{"role": "agent", "x": 175, "y": 60, "heading": 10, "speed": 3, "goal": [175, 320]},
+             {"role": "static", "x": 190, "y": 110}]  # fmt: skip
+    env = marine_pz.parallel_env(scenario={"size": 350.0, "ships": ships}, max_steps=4)
+    env.reset(seed=0)
+    for _ in range(4):
+        obs, _, terminations, truncations, infos = env.step({"ship_0": 4})
+    assert truncations["ship_0"] and not terminations["ship_0"] and not env.agents
+    final = infos["ship_0"]
+    moved = {**ships[0], **{k: final[k] for k in ("x", "y", "heading", "speed")}}
+    there, _ = marine_pz.parallel_env(scenario={"size": 350.0, "ships": [moved, ships[1]]}).reset(seed=0)
+    assert obs["ship_0"].any() and np.array_equal(obs["ship_0"], there["ship_0"])
+
+
 def test_actions_for_finished_agents_are_refused():
     env = marine_pz.parallel_env(n_agents=2, n_movers=0, n_static=0)
     env.reset(seed=0)
