@@ -526,9 +526,10 @@ class World:
         """The collision grid of every agent, and the COLREG class of every pair (kept in ``pair_classes``).
 
         An agent whose episode ended in the last step gets the grid of its final state (the observation that
-        goes with its last reward, which a learner bootstrapping a truncated episode needs), though it is no
-        longer a ship the others see and has no COLREG classes of its own; agents that finished earlier get
-        all-zero grids.
+        goes with its last reward, which a learner bootstrapping a truncated episode needs): it sees the ships
+        at sea and the other agents that ended in the same step, where they stopped. The ships at sea no longer
+        see it, and the COLREG classes (``classes``, ``in_horizon``) are those between ships at sea only;
+        agents that finished earlier get all-zero grids.
 
         Returns:
             ``(E, A, C)`` float32 grids.
@@ -540,9 +541,10 @@ class World:
             live = active.any(axis=0)  # agents observing in some environment
             if np.count_nonzero(live) <= 1:
                 return self._observe_alone(np.flatnonzero(live), active)
-        grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, active)
+        final = self.just_ended if ending else None
+        grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, active, final)
         in_horizon = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
-        if ending:  # the classes (infos, encounters) stay those of the ships at sea
+        if ending:  # the classes (infos, encounters) stay those of the ships at sea (whom they never see end)
             codes *= self.alive[..., None]
             in_horizon &= self.alive[..., None]
         self.pair_classes = codes
@@ -592,16 +594,20 @@ class World:
         others, goal_x, goal_y = self._mover_others, self.mover_goal_x, self.mover_goal_y
         return self._grids_of(self._policy_cols, others, goal_x, goal_y, active)[0]
 
-    def _grids_of(self, cols, others: np.ndarray, goal_x: np.ndarray, goal_y: np.ndarray, active: np.ndarray):
+    def _grids_of(
+        self, cols, others: np.ndarray, goal_x: np.ndarray, goal_y: np.ndarray, active: np.ndarray, final=None
+    ):
         """Grids of the observers at moving-ship indices ``cols`` (a slice or an index array), each seeing the
-        moving ships ``others[i]`` (every moving ship but itself) still in the world.
+        moving ships ``others[i]`` (every moving ship but itself) still in the world; with ``final`` (an
+        ``(E, A)`` mask of agents that ended in the last step, the observers being every agent), those agents
+        also see each other, as the final state of their episodes.
 
         Returns:
             ``(grids, codes, visible, dx, dy)``: the ``(E, O, C)`` grids, and per (observer, target) pair the
             COLREG code (NONE where not visible), the visibility and the world-frame offset of the target.
         """
         if others.shape[-1]:
-            codes, visible, dx, dy, targets = self._pair_codes(cols, others, active)
+            codes, visible, dx, dy, targets = self._pair_codes(cols, others, active, final)
         else:  # no other moving ship: nothing to gather or classify
             dx = dy = np.empty((*active.shape, 0))
             codes, visible, targets = dx.astype(np.int8), dx.astype(bool), (dx, dx, dx, dx)
@@ -624,7 +630,7 @@ class World:
         )
         return grids, codes, visible, dx, dy
 
-    def _pair_codes(self, cols, others: np.ndarray, active: np.ndarray):
+    def _pair_codes(self, cols, others: np.ndarray, active: np.ndarray, final=None):
         """COLREG codes of the observers at ``cols`` towards the ships ``others`` (see :meth:`_grids_of`).
 
         Returns:
@@ -637,6 +643,10 @@ class World:
         moving[:, : self.n_agents] = self.alive
         tx, ty, heading, speed = self.x[:, others], self.y[:, others], self.heading[:, others], self.speed[:, others]
         visible = moving[:, others] & active[..., None]
+        if final is not None:  # the agents that ended in the last step see each other where they stopped
+            ended = np.zeros_like(moving)
+            ended[:, : self.n_agents] = final
+            visible |= ended[:, others] & final[..., None]
         dx, dy = tx - self.x[:, cols, None], ty - self.y[:, cols, None]
         # The observer's heading and speed broadcast over its targets: its trigonometry once per observer.
         codes = colregs.classify_batch(

@@ -113,8 +113,8 @@ class MarineParallelEnv(ParallelEnv):
     then the goal within 15 m (``goal``, termination) and the 300th step (``timeout``, truncation). A finished
     agent leaves ``env.agents`` and the world; the episode ends when no agent is left. The observation
     returned with an agent's termination or truncation is its grid at its final state (what a learner
-    bootstraps a truncated return from); from then on the other ships no longer see it. Its ``colregs``
-    info at that step is empty.
+    bootstraps a truncated return from), in which the agents that ended in the same step are still seen;
+    from then on the ships at sea no longer see it. Its ``colregs`` info at that step is empty.
 
     ## Infos
     ``infos[agent]``: ``x``, ``y`` (m), ``heading`` (deg), ``speed`` (m/s), ``rudder`` (deg), ``outcome``

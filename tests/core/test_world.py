@@ -170,6 +170,24 @@ def test_an_agent_that_just_finished_gets_its_final_grid_once():
     assert not later[0, 0].any() and later[0, 1].any()
 
 
+def test_agents_that_end_together_see_each_other_in_their_final_grids():
+    # Three agents time out at the same step: each one's final grid is the grid it would see if they were all
+    # still at sea, each other included.
+    w = world(n_agents=3, n_movers=0, n_static=0, max_steps=2)
+    for i, (x, y, heading) in enumerate(((100, 100, 0), (140, 160, 200), (60, 150, 120))):
+        place(w, 0, i, x, y, heading=heading, speed=2)
+        w.goal_x[0, i], w.goal_y[0, i] = 300.0, 20.0
+    w.step(np.zeros((1, 3), int))
+    result = w.step(np.zeros((1, 3), int))
+    assert result.truncated[0].all() and not w.alive.any()
+    grids = w.observe()
+    at_sea = copy.deepcopy(w)
+    at_sea.alive[:] = True
+    at_sea.just_ended[:] = False
+    assert np.array_equal(grids, at_sea.observe())
+    assert not w.classes.any() and not w.in_horizon.any()
+
+
 def test_a_world_observed_before_its_first_reset_sees_nothing_and_warns_nothing():
     # Every ship still sits at the origin on its own goal: no agent is alive, so every grid is empty, and the
     # relative-goal scaling must not divide by the zero goal distance.
