@@ -129,7 +129,10 @@ class MarineParallelEnv(ParallelEnv):
     ``mover_policy``: the path of a checkpoint (e.g. ``checkpoints/shared_policy.pt``, or a loaded
     ``marine_pz.rl.Policy``) that steers the movers: COLREG-aware traffic instead of random movers. Each
     policy mover has a goal of its own, given a new one whenever it arrives, and never leaves the world; in a
-    scenario, the movers with ``"behavior": "policy"`` are the ones it steers.
+    scenario, the movers with ``"behavior": "policy"`` are the ones it steers. ``config``: an ``EnvConfig``
+    to start from (the flat fields then change it; e.g. a checkpoint's training config). With a scenario, the
+    scenario's arena size, ship counts and mover behaviours replace the base config's, so one trained config
+    applies to every scenario; a flat field that contradicts the scenario is an error.
     Config fields (flat keyword arguments, defaults from SPEC; see ``marine_pz.core.config``):
 
     | field | default | unit | meaning |

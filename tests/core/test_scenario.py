@@ -141,6 +141,18 @@ def test_mover_behaviours_come_from_the_scenario_and_a_contradiction_is_an_error
     assert env.world.n_movers == 1
 
 
+def test_a_base_config_gives_way_to_the_scenario_counts_and_keeps_the_rest():
+    from marine_pz.core.config import EnvConfig
+
+    base = EnvConfig.from_flat(n_agents=4, n_movers=0, n_static=3, arena_size=500.0, horizon=150.0)
+    env = marine_pz.parallel_env(scenario=SCENARIO, config=base)
+    world = env.config.world
+    assert (world.n_agents, world.n_movers, world.n_static, world.arena_size) == (1, 2, 1, 350.0)
+    assert env.config.grid.horizon == 150.0  # the rest of the base config applies
+    with pytest.raises(ValueError, match="n_agents"):  # a flat field still may not contradict the scenario
+        marine_pz.parallel_env(scenario=SCENARIO, config=base, n_agents=4)
+
+
 def test_a_loaded_scenario_is_checked_again_against_the_env_config():
     sc = load_scenario(SCENARIO)  # valid for the default 13 m hitbox; the two movers are 125 m apart
     with pytest.raises(ValueError, match=r"ship 2: fields 'x', 'y' start inside the hitbox \(130.0 m\) of ship 1"):
