@@ -358,6 +358,7 @@ class World:
                 self.rudder[ok, a] = 0.0
                 self.rate[ok, a] = 0.0
                 self.alive[ok, a] = True
+                self.just_ended[ok, a] = False  # a new episode, as after reset()
                 self.steps[ok, a] = 0
                 self.outcome[ok, a] = RUNNING
                 pending = pending[bad]
