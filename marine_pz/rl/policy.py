@@ -137,6 +137,7 @@ class PolicyMovers:
         self.stack: FrameStack | None = None
         self._episode: np.ndarray | None = None
         self._n_envs = 0
+        self._accepted = None  # the last config check() accepted: reset() checks each config once
 
     def check(self, config) -> None:
         """Refuse a world config whose grid or COLREG encoding differs from the one the policy was trained
@@ -146,7 +147,7 @@ class PolicyMovers:
             ValueError: naming the fields that differ, with the trained and the world's values.
         """
         trained = self.policy.env_config
-        if trained is None:  # a Policy built in memory: nothing to compare with
+        if trained is None or config is self._accepted:  # a Policy built in memory, or checked already
             return
         here = config.to_flat()
         differ = {k: (trained[k], here[k]) for k in _GRID_FIELDS if k in trained and trained[k] != here[k]}
@@ -154,6 +155,7 @@ class PolicyMovers:
             raise ValueError(
                 f"the mover policy was trained on other grids than this world builds (trained, world): {differ}"
             )
+        self._accepted = config
 
     def reset(self, world) -> None:
         """Fresh frame stacks for every policy mover of ``world`` (whose config :meth:`check` accepts). A
