@@ -41,8 +41,15 @@ ROWS = [
     ("timeout", "zero collision (timeout) %"),
     ("excluded", "excluded (< 20 steps)"),
 ]
-ALL_ROWS = [(f"{key}_all", "  " + label) for key, label in ROWS[:-1]]
-"""The same figures over every episode, the short ones included (SPEC §7: with and without the exclusion)."""
+
+
+def over_all_episodes(rows: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    """The rows of the same figures over every episode, the short ones included (their ``_all`` keys; SPEC §7
+    asks for the figures with and without the exclusion)."""
+    return [(f"{key}_all", "  " + label) for key, label in rows]
+
+
+ALL_ROWS = over_all_episodes(ROWS[:-1])
 SHARED_KEYS = ("accuracy", "ship_ship_collision", "static_collision", "wall_collision", "timeout", "mean_steps",
                "colreg_compliance", "compliance_by_class", "encounters")  # fmt: skip
 """The keys of the ``--mode shared --json`` object (more follow them: the world, counts, the seconds)."""
@@ -206,7 +213,7 @@ def print_shared(row: dict, title: str) -> None:
                ("ship_ship_collision", "ship-ship collision %"), ("static_collision", "static collision %"),
                ("wall_collision", "wall collision %"), ("timeout", "timeout %")]  # fmt: skip
     rows = [*figures, ("agent_episodes", "agent-episodes"), ("excluded", "excluded (< 20 steps)"),
-            ("", "all agent-episodes:"), *((f"{key}_all", "  " + label) for key, label in figures)]  # fmt: skip
+            ("", "all agent-episodes:"), *over_all_episodes(figures)]  # fmt: skip
     for key, label in rows:
         print(f"{label:<32}{_cell(row[key])}" if key else label)
     for label, part in (("COLREG compliance %", row), ("COLREG compliance at risk %", row["at_risk"])):
