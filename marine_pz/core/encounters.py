@@ -46,6 +46,8 @@ class ClosedEncounters:
     bearing_at_cpa: np.ndarray
     crossed_ahead: np.ndarray
     crossed_astern: np.ndarray
+    crossed_ahead_by_cpa: np.ndarray
+    """A crossing ahead of the other's bow from the start up to CPA: the one the give-way verdict counts."""
     heading_change: np.ndarray
     verdict: np.ndarray
     """``JUDGED`` (compliant), ``VIOLATION`` or ``NOT_JUDGED`` (stand-on)."""
@@ -61,10 +63,10 @@ class ClosedEncounters:
 
 
 _RUNNING = ("active", "code", "start", "start_d", "start_bearing", "dcpa", "start_heading", "min_d", "min_t",
-            "bearing", "turn_run", "turn_at_min", "ahead", "astern", "judged", "penalised", "prev_lx", "prev_ly",
-            "prev_xy")  # fmt: skip
+            "bearing", "turn_run", "turn_at_min", "ahead", "astern", "ahead_at_min", "judged", "penalised", "prev_lx",
+            "prev_ly", "prev_xy")  # fmt: skip
 _KINDS = {"active": bool, "code": np.int64, "start": np.int64, "min_t": np.int64, "ahead": bool, "astern": bool,
-          "judged": bool, "penalised": bool}  # fmt: skip
+          "ahead_at_min": bool, "judged": bool, "penalised": bool}  # fmt: skip
 
 
 class EncounterTracker:
@@ -77,8 +79,9 @@ class EncounterTracker:
         safe_distance: smallest compliant CPA of give-way and overtaking encounters (m).
         verdict_at_cpa: judge each encounter as soon as its first closest approach is past (the first step
             at which the pair's distance exceeds its running minimum), or at its end if that comes first; a
-            give-way encounter judged compliant then is judged again, non-compliant, at the step its ship
-            crosses ahead of the stand-on ship after all. The encounter still runs to its end (no new one
+            give-way encounter judged compliant then is judged again, non-compliant, at the step a closer
+            approach follows a crossing ahead of the stand-on ship after all (the crossing is then before the
+            encounter's CPA, as the evaluation counts it). The encounter still runs to its end (no new one
             starts for the pair before), and none is judged non-compliant twice. False (the evaluation):
             judge each encounter once, at its end, with the CPA the closest approach of the whole encounter.
     """
@@ -176,7 +179,7 @@ class EncounterTracker:
             self._advance(go, g, t)
             if self.verdict_at_cpa:
                 closed.append(self._judge(go & ~self.judged & (g["dist"] > self.min_d), t))
-                late = go & self.judged & ~self.penalised & (self.code == GIVE_WAY) & self.ahead
+                late = go & self.judged & ~self.penalised & (self.code == GIVE_WAY) & self.ahead_at_min
                 closed.append(self._judge(late, t))
             closed.append(self._close(go & (g["dist"] > self.horizon), t))
         new = ~self.active & pair & (codes != NONE) & (g["dist"] <= self.horizon)
@@ -204,6 +207,7 @@ class EncounterTracker:
         self.min_t = np.where(closer, t, self.min_t)
         self.bearing = np.where(closer, g["bearing"], self.bearing)
         self.turn_at_min = np.where(closer, self.turn_run, self.turn_at_min)
+        self.ahead_at_min = np.where(closer, self.ahead, self.ahead_at_min)
 
     def _begin(self, new: np.ndarray, codes: np.ndarray, g: dict[str, np.ndarray], t: int) -> None:
         """Start encounters for the pairs ``new`` at step ``t``."""
@@ -219,7 +223,7 @@ class EncounterTracker:
         self.bearing = np.where(new, g["bearing"], self.bearing)
         for arr in (self.turn_run, self.turn_at_min):
             arr[new] = 0.0
-        for arr in (self.ahead, self.astern, self.judged, self.penalised):
+        for arr in (self.ahead, self.astern, self.ahead_at_min, self.judged, self.penalised):
             arr[new] = False
 
     def _close(self, mask: np.ndarray, end: int) -> ClosedEncounters:
@@ -232,7 +236,7 @@ class EncounterTracker:
     def _judge(self, mask: np.ndarray, end: int) -> ClosedEncounters:
         """The verdicts of the running encounters selected by ``mask``, as of step ``end``."""
         e, a, j = np.nonzero(mask)
-        code, min_d, bearing, ahead = self.code[mask], self.min_d[mask], self.bearing[mask], self.ahead[mask]
+        code, min_d, bearing, ahead = self.code[mask], self.min_d[mask], self.bearing[mask], self.ahead_at_min[mask]
         verdict = np.full(e.size, NOT_JUDGED, dtype=np.int8)
         verdict[code == HEAD_ON] = bearing[code == HEAD_ON] < 0  # port to port
         verdict[code == GIVE_WAY] = ~ahead[code == GIVE_WAY] & (min_d[code == GIVE_WAY] >= self.safe)
@@ -243,8 +247,8 @@ class EncounterTracker:
             env=e, agent=a, other=j, code=code, start_step=self.start[mask], cpa_step=self.min_t[mask],
             end_step=np.full(e.size, end, dtype=np.int64), start_distance=self.start_d[mask],
             bearing_at_start=self.start_bearing[mask], dcpa_at_start=self.dcpa[mask], cpa_distance=min_d,
-            bearing_at_cpa=bearing, crossed_ahead=ahead, crossed_astern=self.astern[mask],
-            heading_change=self.turn_at_min[mask], verdict=verdict,
+            bearing_at_cpa=bearing, crossed_ahead=self.ahead[mask], crossed_astern=self.astern[mask],
+            crossed_ahead_by_cpa=ahead, heading_change=self.turn_at_min[mask], verdict=verdict,
         )  # fmt: skip
         return out
 

@@ -30,7 +30,14 @@ Definitions:
   track (its course line, extended both ways) between two consecutive steps of the encounter when ``lx``
   changes sign (or becomes exactly 0); ``ly`` at the crossing is interpolated linearly in ``lx``. The
   crossing is *ahead* of the other ship when that ``ly > 0`` (in front of its bow), *astern* otherwise.
-  ``crossed_ahead`` / ``crossed_astern``: some crossing of that kind in ``[start, end]``.
+  ``crossed_ahead`` / ``crossed_astern``: some crossing of that kind in ``[start, end]``;
+  ``crossed_ahead_by_cpa``: some crossing ahead in ``[start, cpa]`` (the crossing between the steps ``cpa - 1``
+  and ``cpa`` included). The issue that defines the evaluation ends an encounter at its CPA, so the give-way
+  verdict counts only the crossings up to it: after the CPA the ships are opening, and a give-way ship that
+  then heads for its goal across the other's course line, far ahead of a ship it has already passed, is
+  not crossing ahead of it in the sense of Rule 15. (Passing astern, by contrast, typically completes after
+  the CPA: on straight courses the own ship crosses the other's track astern after their closest approach,
+  and ahead of it before.)
 - **Risk at the start.** ``dcpa_at_start``: the distance at the closest point of approach the two ships
   would reach if both kept the course and speed they had at the start (straight lines; the classic DCPA).
   An encounter is *at risk* when it is below ``ComplianceConfig.risk_distance`` (default: the safe
@@ -47,8 +54,9 @@ Definitions:
 Verdicts, from the observer's point of view, with its class at the start:
 
 - ``head_on`` (Rule 14): compliant when the other ship is on the own port side at CPA (port to port);
-- ``give_way`` (Rules 15-16): compliant when the own ship never crosses ahead of the other ship (it passes
-  astern of it or never crosses its track) and ``cpa_distance >= safe_distance``;
+- ``give_way`` (Rules 15-16): compliant when the own ship does not cross ahead of the other ship before CPA
+  (``crossed_ahead_by_cpa`` is False: it passes astern of it or never crosses its track) and
+  ``cpa_distance >= safe_distance``;
 - ``overtaking`` (Rule 13): compliant when ``cpa_distance >= safe_distance``;
 - ``stand_on`` (Rule 17): not judged (``compliant`` is None, and it is left out of the overall figure);
   ``kept_course`` reports whether the heading change before CPA stayed below
@@ -159,6 +167,9 @@ class Encounter:
     """The own ship crossed the other's course line ahead of its bow during the encounter."""
     crossed_astern: bool
     """The own ship crossed the other's course line astern of it during the encounter."""
+    crossed_ahead_by_cpa: bool
+    """The own ship crossed the other's course line ahead of its bow between the start and CPA (the crossing
+    the give-way verdict counts)."""
     heading_change: float
     """Largest own heading change from the start up to CPA (deg)."""
     kept_course: bool
@@ -220,6 +231,7 @@ def _encounters(closed: ClosedEncounters, A: int, turn_max: float, risk: float) 
                 side_at_cpa="port" if bearing < 0 else "starboard",
                 crossed_ahead=bool(closed.crossed_ahead[k]),
                 crossed_astern=bool(closed.crossed_astern[k]),
+                crossed_ahead_by_cpa=bool(closed.crossed_ahead_by_cpa[k]),
                 heading_change=turn,
                 kept_course=turn < turn_max,
                 compliant=None if verdict == NOT_JUDGED else bool(verdict),

@@ -15,6 +15,7 @@ import pytest
 
 from marine_pz.core import colregs
 from marine_pz.core.config import EnvConfig
+from marine_pz.core.encounters import JUDGED, VIOLATION, EncounterTracker
 from marine_pz.core.scenario import load_scenario
 from marine_pz.core.world import OUTCOME_NAMES, World
 from marine_pz.envs.parallel import make_world_config
@@ -25,6 +26,7 @@ from marine_pz.eval.colregs_compliance import (
     judge_encounters,
     judge_records,
     summarize_compliance,
+    track_records,
 )
 from marine_pz.scenarios import scenario_path
 
@@ -183,6 +185,58 @@ def test_give_way_turn_to_starboard_passes_astern():
     assert e.compliant is True
 
 
+def legs(x0: float, y0: float, parts: list[tuple[float, float, int]]) -> np.ndarray:
+    """(T, 4) states of a ship sailing straight legs: ``(heading, speed, steps)`` each, from ``(x0, y0)``."""
+    rows, x, y = [], x0, y0
+    for heading, speed, steps in parts:
+        for _ in range(steps):
+            if rows:
+                h = math.radians(heading)
+                x, y = x + speed * math.sin(h), y + speed * math.cos(h)
+            rows.append((x, y, heading % 360.0, speed))
+    return np.array(rows)
+
+
+def passed_astern_then_across_the_bow() -> list[np.ndarray]:
+    # The other, 40 m east and 100 m north, heads west at 1 m/s; the own ship heads north at 1 m/s and
+    # gives way: it passes astern, CPA 42 m at t = 71 (relative (40 - t, 100 - t)). Then it runs
+    # south-west at 5 m/s for 20 s and north-west for 25 s, and crosses the other's course line 60 m ahead
+    # of its bow at t = 110, the two never closer than at the CPA.
+    own = legs(0, 0, [(0, 1.0, 71), (240, 5.0, 20), (330, 5.0, 25)])
+    return [own, straight(40, 100, 270, 1.0, steps=len(own))]
+
+
+def test_give_way_crossing_ahead_after_cpa_is_not_counted():
+    # The encounter ends at its CPA (the issue's definition): a crossing ahead after it, ships opening, is
+    # not the give-way ship crossing ahead of the stand-on ship.
+    e = only(judge(passed_astern_then_across_the_bow()), "give_way")
+    assert e.cpa_step == 71 and e.cpa_distance == pytest.approx(42.0, abs=0.5)
+    assert e.crossed_ahead and not e.crossed_ahead_by_cpa  # the crossing happened, after the CPA
+    assert e.compliant is True
+
+
+def test_the_reward_does_not_penalise_a_crossing_ahead_after_cpa():
+    traj, live, classes = records(passed_astern_then_across_the_bow())
+    tracker = EncounterTracker(1, 1, 2, horizon=CONFIG.grid.horizon, jump=175.0, safe_distance=26.0,
+                               verdict_at_cpa=True)  # fmt: skip
+    verdicts = track_records(tracker, traj, live, classes).verdict
+    assert verdicts.tolist() == [JUDGED]  # judged once, at its CPA, compliant
+
+
+def test_the_reward_penalises_a_crossing_ahead_that_a_closer_approach_follows():
+    # The same, but after crossing ahead the own ship turns east, back towards the other, and passes it
+    # 32.6 m off at t = 141, closer than at t = 71: the CPA is now after the crossing, which counts.
+    own = legs(0, 0, [(0, 1.0, 71), (240, 5.0, 20), (330, 5.0, 26), (90, 2.0, 40)])
+    ships = [own, straight(40, 100, 270, 1.0, steps=len(own))]
+    e = only(judge(ships), "give_way")
+    assert e.cpa_step == 141 and e.cpa_distance == pytest.approx(32.6, abs=0.1)  # >= the safe distance
+    assert e.crossed_ahead_by_cpa and e.compliant is False
+    traj, live, classes = records(ships)
+    tracker = EncounterTracker(1, 1, 2, horizon=CONFIG.grid.horizon, jump=175.0, safe_distance=26.0,
+                               verdict_at_cpa=True)  # fmt: skip
+    assert track_records(tracker, traj, live, classes).verdict.tolist() == [JUDGED, VIOLATION]
+
+
 # ---------------------------------------------------------------- overtaking (Rule 13)
 def test_overtaking_with_safe_cpa_is_compliant():
     # Own at 4 m/s comes up from astern on a ship 60 m ahead at 2 m/s, 30 m abeam: CPA 30 m at t = 30.
@@ -302,7 +356,7 @@ def enc(
 ) -> Encounter:
     dcpa, start = (10.0 if risk else 60.0), (-bearing if side == "port" else bearing)
     return Encounter(0, 0, 1, False, cls, 0, 5, 9, 100.0, start, side, dcpa, risk, 30.0, -90.0, "port", False, False,
-                     0.0, kept, compliant)  # fmt: skip
+                     False, 0.0, kept, compliant)  # fmt: skip
 
 
 def test_summarize_compliance_mixed():
