@@ -32,12 +32,12 @@ Definitions:
   crossing is *ahead* of the other ship when that ``ly > 0`` (in front of its bow), *astern* otherwise.
   ``crossed_ahead`` / ``crossed_astern``: some crossing of that kind in ``[start, end]``;
   ``crossed_ahead_by_cpa``: some crossing ahead in ``[start, cpa]`` (the crossing between the steps ``cpa - 1``
-  and ``cpa`` included). The issue that defines the evaluation ends an encounter at its CPA, so the give-way
-  verdict counts only the crossings up to it: after the CPA the ships are opening, and a give-way ship that
-  then heads for its goal across the other's course line, far ahead of a ship it has already passed, is
-  not crossing ahead of it in the sense of Rule 15. (Passing astern, by contrast, typically completes after
-  the CPA: on straight courses the own ship crosses the other's track astern after their closest approach,
-  and ahead of it before.)
+  and ``cpa`` included). An encounter is over at its CPA, so the give-way verdict counts only the crossings
+  up to it (until session 14 it counted every crossing ahead): after the CPA the ships are opening, and a
+  give-way ship that then heads for its goal across the other's course line, far ahead of a ship it has
+  already passed, is not crossing ahead of it in the sense of Rule 15. (Passing astern, by contrast,
+  typically completes after the CPA: on straight courses the own ship crosses the other's track astern after
+  their closest approach, and ahead of it before.)
 - **Risk at the start.** ``dcpa_at_start``: the distance at the closest point of approach the two ships
   would reach if both kept the course and speed they had at the start (straight lines; the classic DCPA).
   An encounter is *at risk* when it is below ``ComplianceConfig.risk_distance`` (default: the safe
