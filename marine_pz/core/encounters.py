@@ -236,10 +236,11 @@ class EncounterTracker:
     def _judge(self, mask: np.ndarray, end: int) -> ClosedEncounters:
         """The verdicts of the running encounters selected by ``mask``, as of step ``end``."""
         e, a, j = np.nonzero(mask)
-        code, min_d, bearing, ahead = self.code[mask], self.min_d[mask], self.bearing[mask], self.ahead_at_min[mask]
+        code, min_d, bearing = self.code[mask], self.min_d[mask], self.bearing[mask]
+        ahead_by_cpa = self.ahead_at_min[mask]
         verdict = np.full(e.size, NOT_JUDGED, dtype=np.int8)
         verdict[code == HEAD_ON] = bearing[code == HEAD_ON] < 0  # port to port
-        verdict[code == GIVE_WAY] = ~ahead[code == GIVE_WAY] & (min_d[code == GIVE_WAY] >= self.safe)
+        verdict[code == GIVE_WAY] = ~ahead_by_cpa[code == GIVE_WAY] & (min_d[code == GIVE_WAY] >= self.safe)
         verdict[code == OVERTAKING] = min_d[code == OVERTAKING] >= self.safe
         self.judged |= mask
         self.penalised[mask] |= verdict == VIOLATION
@@ -248,7 +249,7 @@ class EncounterTracker:
             end_step=np.full(e.size, end, dtype=np.int64), start_distance=self.start_d[mask],
             bearing_at_start=self.start_bearing[mask], dcpa_at_start=self.dcpa[mask], cpa_distance=min_d,
             bearing_at_cpa=bearing, crossed_ahead=self.ahead[mask], crossed_astern=self.astern[mask],
-            crossed_ahead_by_cpa=ahead, heading_change=self.turn_at_min[mask], verdict=verdict,
+            crossed_ahead_by_cpa=ahead_by_cpa, heading_change=self.turn_at_min[mask], verdict=verdict,
         )  # fmt: skip
         return out
 

@@ -34,14 +34,16 @@ CONFIG = EnvConfig()
 T = 90
 
 
-def path(x0: float, y0: float, headings, speed: float) -> np.ndarray:
-    """(T, 4) states of a ship that, at each step, first takes the heading then moves along it (as the world)."""
+def path(x0: float, y0: float, headings, speed) -> np.ndarray:
+    """(T, 4) states of a ship that, at each step, first takes the heading then moves along it at the speed
+    (one for every step, or one of each step) (as the world)."""
     headings = np.asarray(headings, dtype=np.float64) % 360.0
+    speeds = np.broadcast_to(np.asarray(speed, dtype=np.float64), headings.shape)
     out = np.zeros((len(headings), 4))
-    out[0] = x0, y0, headings[0], speed
+    out[0] = x0, y0, headings[0], speeds[0]
     for t in range(1, len(headings)):
-        h = math.radians(headings[t])
-        out[t] = out[t - 1, 0] + speed * math.sin(h), out[t - 1, 1] + speed * math.cos(h), headings[t], speed
+        h, v = math.radians(headings[t]), speeds[t]
+        out[t] = out[t - 1, 0] + v * math.sin(h), out[t - 1, 1] + v * math.cos(h), headings[t], v
     return out
 
 
@@ -187,14 +189,16 @@ def test_give_way_turn_to_starboard_passes_astern():
 
 def legs(x0: float, y0: float, parts: list[tuple[float, float, int]]) -> np.ndarray:
     """(T, 4) states of a ship sailing straight legs: ``(heading, speed, steps)`` each, from ``(x0, y0)``."""
-    rows, x, y = [], x0, y0
-    for heading, speed, steps in parts:
-        for _ in range(steps):
-            if rows:
-                h = math.radians(heading)
-                x, y = x + speed * math.sin(h), y + speed * math.cos(h)
-            rows.append((x, y, heading % 360.0, speed))
-    return np.array(rows)
+    headings, speeds, steps = zip(*parts, strict=True)
+    return path(x0, y0, np.repeat(headings, steps), np.repeat(speeds, steps))
+
+
+def online_verdicts(ships: list[np.ndarray]) -> list[int]:
+    """The verdicts the reward's tracker (``verdict_at_cpa``) gives one agent's encounters with one ship."""
+    traj, live, classes = records(ships)
+    tracker = EncounterTracker(1, 1, 2, horizon=CONFIG.grid.horizon, jump=175.0, safe_distance=26.0,
+                               verdict_at_cpa=True)  # fmt: skip
+    return track_records(tracker, traj, live, classes).verdict.tolist()
 
 
 def passed_astern_then_across_the_bow() -> list[np.ndarray]:
@@ -216,11 +220,7 @@ def test_give_way_crossing_ahead_after_cpa_is_not_counted():
 
 
 def test_the_reward_does_not_penalise_a_crossing_ahead_after_cpa():
-    traj, live, classes = records(passed_astern_then_across_the_bow())
-    tracker = EncounterTracker(1, 1, 2, horizon=CONFIG.grid.horizon, jump=175.0, safe_distance=26.0,
-                               verdict_at_cpa=True)  # fmt: skip
-    verdicts = track_records(tracker, traj, live, classes).verdict
-    assert verdicts.tolist() == [JUDGED]  # judged once, at its CPA, compliant
+    assert online_verdicts(passed_astern_then_across_the_bow()) == [JUDGED]  # once, at its CPA, compliant
 
 
 def test_the_reward_penalises_a_crossing_ahead_that_a_closer_approach_follows():
@@ -231,10 +231,7 @@ def test_the_reward_penalises_a_crossing_ahead_that_a_closer_approach_follows():
     e = only(judge(ships), "give_way")
     assert e.cpa_step == 141 and e.cpa_distance == pytest.approx(32.6, abs=0.1)  # >= the safe distance
     assert e.crossed_ahead_by_cpa and e.compliant is False
-    traj, live, classes = records(ships)
-    tracker = EncounterTracker(1, 1, 2, horizon=CONFIG.grid.horizon, jump=175.0, safe_distance=26.0,
-                               verdict_at_cpa=True)  # fmt: skip
-    assert track_records(tracker, traj, live, classes).verdict.tolist() == [JUDGED, VIOLATION]
+    assert online_verdicts(ships) == [JUDGED, VIOLATION]
 
 
 # ---------------------------------------------------------------- overtaking (Rule 13)
