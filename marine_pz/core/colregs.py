@@ -18,7 +18,8 @@ Classes, tested in this order:
 5. ``None``: no risk.
 
 Only ``head_on`` and ``give_way`` change the grid's weights (see :mod:`marine_pz.core.grid`).
-:func:`classify_batch` is the one implementation; :func:`classify` applies it to a batch of one.
+:func:`classify_pair` is the one implementation (a compiled kernel), :func:`classify_batch` its broadcasting
+array form and :func:`classify` the form for one pair of mappings.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ from collections.abc import Mapping
 import numpy as np
 
 from marine_pz.core.config import ColregConfig, EnvConfig
+from marine_pz.core.jit import DEG, ego_frame, kernel
+from marine_pz.core.jit import wrap180 as wrap180_scalar
 
 __all__ = [
     "CLASS_NAMES",
@@ -39,6 +42,8 @@ __all__ = [
     "STAND_ON",
     "classify",
     "classify_batch",
+    "classify_pair",
+    "thresholds",
     "wrap180",
 ]
 
@@ -52,7 +57,7 @@ _NEG_SIN_TOL = -math.sin(math.radians(_ANGLE_TOL))
 
 
 def wrap180(angle: np.ndarray) -> np.ndarray:
-    """Wrap angles (deg) to (-180, 180]."""
+    """Wrap angles (deg) to (-180, 180] (the array form of :func:`marine_pz.core.jit.wrap180`)."""
     return 180.0 - np.mod(180.0 - angle, 360.0)
 
 
@@ -66,11 +71,9 @@ def classify_batch(
     cfg: ColregConfig,
     horizon: float,
 ) -> np.ndarray:
-    """Classify many (observer, target) pairs at once.
+    """Classify many (observer, target) pairs at once (:func:`classify_pair` over broadcast arrays).
 
     All arrays broadcast together, e.g. ``(E, A, N)`` pairs of E environments × A observers × N targets.
-    Angles are compared with a tolerance of 1e-6 degrees, so that a boundary (a bearing of exactly 90°, a
-    course difference of exactly 160°) is inside its class whatever the rounding of the trigonometry.
 
     Args:
         dx, dy: target position minus own position, world frame (m).
@@ -82,44 +85,72 @@ def classify_batch(
     Returns:
         int8 codes (``NONE``, ``HEAD_ON``, ``OVERTAKING``, ``GIVE_WAY``, ``STAND_ON``), the broadcast shape.
     """
-    # The target in the observer's ego frame (x to starboard, y ahead) and its course relative to the bow.
-    own_rad = np.deg2rad(own_heading)
-    cos_h, sin_h = np.cos(own_rad), np.sin(own_rad)
-    ex = dx * cos_h - dy * sin_h
-    ey = dx * sin_h + dy * cos_h
-    d_psi = wrap180(target_heading - own_heading)
-    phi = np.deg2rad(d_psi)
-    wx, wy = np.sin(phi), np.cos(phi)  # the target's course, ego frame
-    r = np.hypot(ex, ey)
-    stern_cos = math.cos(math.radians(180.0 - 0.5 * cfg.overtaking_sector))  # cos of the stern sector's edge
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (dx, dy, own_heading, own_speed,
+                                                                          target_heading, target_speed)))  # fmt: skip
+    out = np.empty(arrays[0].shape, np.int8)
+    _classify_all(*(np.ascontiguousarray(a).ravel() for a in arrays), thresholds(cfg, horizon), out.reshape(-1))
+    return out
 
-    head_on = (np.abs(d_psi) >= 180.0 - cfg.head_on_tolerance - _ANGLE_TOL) & (ey > 0.0)
+
+def thresholds(cfg: ColregConfig, horizon: float) -> np.ndarray:
+    """The four numbers :func:`classify_pair` takes: the smallest head-on course difference (deg), the cosines
+    of the stern sector's edge and of the bow sector's edge, and the horizon (m)."""
+    return np.array(
+        [
+            180.0 - cfg.head_on_tolerance - _ANGLE_TOL,
+            math.cos(math.radians(180.0 - 0.5 * cfg.overtaking_sector)),
+            math.cos(math.radians(min(cfg.give_way_bearing_max + _ANGLE_TOL, 180.0))),
+            horizon,
+        ]
+    )
+
+
+@kernel
+def classify_pair(dx, dy, own_heading, own_speed, target_heading, target_speed, head_on_min, stern_cos, bow_cos,
+                  horizon):  # fmt: skip
+    """The class code of one (observer, target) pair; the thresholds are those of :func:`thresholds`.
+
+    Angles are compared with a tolerance of 1e-6 degrees, so that a boundary (a bearing of exactly 90°, a
+    course difference of exactly 160°) is inside its class whatever the rounding of the trigonometry.
+    """
+    # The target in the observer's ego frame (x to starboard, y ahead) and its course relative to the bow.
+    own_rad = own_heading * DEG
+    ex, ey = ego_frame(dx, dy, math.cos(own_rad), math.sin(own_rad))
+    d_psi = wrap180_scalar(target_heading - own_heading)
+    phi = d_psi * DEG
+    wx, wy = math.sin(phi), math.cos(phi)  # the target's course, ego frame
+    r = math.hypot(ex, ey)
+    if abs(d_psi) >= head_on_min and ey > 0.0:
+        return HEAD_ON
     # Own ship inside the target's stern sector: the angle between the target's course and the line from
     # the target to the own ship exceeds 180° - sector/2.
     stern_r = stern_cos * r
-    overtaking = (ex * wx + ey * wy > -stern_r) & (own_speed > target_speed)
-    overtaken = (ey < stern_r) & (target_speed > own_speed)
-
+    if ex * wx + ey * wy > -stern_r and own_speed > target_speed:
+        return OVERTAKING
     # Course lines: own (0, a) and target (ex, ey) + b·(wx, wy) meet at a = ey - ex·wy/wx, b = -ex/wx
     # (computed as q = ex/wx = -b).
-    crossing = np.abs(wx) > _EPS
-    q = ex / np.where(crossing, wx, 1.0)
+    crossing = abs(wx) > _EPS
+    q = ex / (wx if crossing else 1.0)
     a = ey - q * wy
-    converge = crossing & (a > 0.0) & (q <= 0.0) & (a <= horizon)
-
+    converge = crossing and a > 0.0 and q <= 0.0 and a <= horizon
     # Target on either bow (|β| <= 90°) on a converging course: starboard (β >= 0) gives way, port stands on.
     # No arctangent: with cos β = ey/r and sin β = ex/r, |β| <= bmax + tol iff ey >= r·cos(bmax + tol), and
     # β >= -tol iff ex >= -r·sin(tol) (every β but those within tol of dead astern).
-    bow_cos = math.cos(math.radians(min(cfg.give_way_bearing_max + _ANGLE_TOL, 180.0)))
-    bow_converging = (ey >= r * bow_cos) & converge
+    bow_converging = ey >= r * bow_cos and converge
     starboard = ex >= r * _NEG_SIN_TOL
-    give_way = starboard & bow_converging
-    stand_on = np.greater(bow_converging, starboard) | overtaken  # converging on the port bow, or overtaken
+    if starboard and bow_converging:
+        return GIVE_WAY
+    overtaken = ey < stern_r and target_speed > own_speed
+    if bow_converging or overtaken:  # converging on the port bow, or overtaken
+        return STAND_ON
+    return NONE
 
-    code = np.where(stand_on, np.int8(STAND_ON), np.int8(NONE))
-    code = np.where(give_way, np.int8(GIVE_WAY), code)
-    code = np.where(overtaking, np.int8(OVERTAKING), code)
-    return np.where(head_on, np.int8(HEAD_ON), code)
+
+@kernel
+def _classify_all(dx, dy, own_heading, own_speed, target_heading, target_speed, p, out):
+    for k in range(dx.size):
+        out[k] = classify_pair(dx[k], dy[k], own_heading[k], own_speed[k], target_heading[k], target_speed[k], p[0],
+                               p[1], p[2], p[3])  # fmt: skip
 
 
 def classify(own: Mapping[str, float], target: Mapping[str, float], config: EnvConfig | None = None) -> str | None:

@@ -3,7 +3,10 @@
 The model ``T·ṙ + r = K·δ`` (δ rudder in degrees, r rate of turn in deg/s) is integrated with a zero-order
 hold on the rudder: over a step of length Δt the rate of turn relaxes exponentially towards ``K·δ`` and the
 heading advances by the integral of the rate. Explicit Euler would be unstable here (Δt = 1 s > T = 0.35 s).
-All functions broadcast over any batch shape, e.g. ``(E, N)`` environments × ships.
+
+The scalar kernels :func:`apply_action`, :func:`nomoto` and :func:`advance` are the one implementation;
+:func:`move_ships` runs them over the ``(E, N)`` ships of a world in one call, and :func:`apply_actions`,
+:func:`nomoto_step` and :func:`advance_position` are their array forms, broadcasting over any batch shape.
 """
 
 from __future__ import annotations
@@ -13,62 +16,166 @@ import math
 import numpy as np
 
 from marine_pz.core.config import DynamicsConfig
+from marine_pz.core.jit import DEG, kernel
 
-__all__ = ["ACTION_NAMES", "advance_position", "apply_actions", "nomoto_step"]
+__all__ = [
+    "ACTION_NAMES",
+    "advance",
+    "advance_position",
+    "apply_action",
+    "apply_actions",
+    "dynamics_constants",
+    "move_ships",
+    "nomoto",
+    "nomoto_step",
+]
 
 ACTION_NAMES = ("keep", "accelerate", "decelerate", "port", "starboard")
 """The ``Discrete(5)`` actions, in order (SPEC §3)."""
 
-# Per action: (speed change in units of speed_step, rudder change in units of rudder_step).
-_SPEED_SIGN = np.array([0.0, 1.0, -1.0, 0.0, 0.0])
-_RUDDER_SIGN = np.array([0.0, 0.0, 0.0, -1.0, 1.0])
+# dynamics_constants(), by index.
+_SPEED_STEP, _SPEED_MIN, _SPEED_MAX, _RUDDER_STEP, _RUDDER_MAX, _GAIN, _TIME_CONSTANT, _DECAY, _DT = range(9)
+
+
+def dynamics_constants(cfg: DynamicsConfig) -> np.ndarray:
+    """The float64 numbers the kernels take: speed step and bounds, rudder step and bound, Nomoto K and T,
+    ``exp(-Δt/T)`` and Δt."""
+    decay = math.exp(-cfg.dt / cfg.nomoto_time_constant)
+    return np.array([cfg.speed_step, cfg.speed_min, cfg.speed_max, cfg.rudder_step, cfg.rudder_max, cfg.nomoto_gain,
+                     cfg.nomoto_time_constant, decay, cfg.dt])  # fmt: skip
+
+
+@kernel
+def apply_action(speed, rudder, action, p):
+    """One discrete action applied to a speed (m/s) and a rudder angle (deg), clipped to their bounds:
+    accelerate (1) and decelerate (2) change the speed by a speed step, port (3) and starboard (4) the rudder
+    by a rudder step, keep (0) changes nothing."""
+    speed_sign = 1.0 if action == 1 else (-1.0 if action == 2 else 0.0)
+    rudder_sign = -1.0 if action == 3 else (1.0 if action == 4 else 0.0)
+    speed = min(max(speed + p[_SPEED_STEP] * speed_sign, p[_SPEED_MIN]), p[_SPEED_MAX])
+    rudder = min(max(rudder + p[_RUDDER_STEP] * rudder_sign, -p[_RUDDER_MAX]), p[_RUDDER_MAX])
+    return speed, rudder
+
+
+@kernel
+def nomoto(heading, rate, rudder, p):
+    """Heading (deg) and rate of turn (deg/s) after one step with the rudder held (ZOH).
+
+    ``r(t) = K·δ + (r₀ - K·δ)·exp(-t/T)``, so after Δt the rate is ``r₁ = K·δ + (r₀ - K·δ)·e``
+    with ``e = exp(-Δt/T)`` and the heading has turned by ``K·δ·Δt + (r₀ - K·δ)·T·(1 - e)``. The heading is
+    wrapped to [0, 360] (``np.mod`` of a negative angle smaller than the rounding of 360 gives exactly 360.0,
+    the same direction as 0).
+    """
+    decay = p[_DECAY]
+    steady = p[_GAIN] * rudder
+    transient = rate - steady
+    turned = steady * p[_DT] + transient * p[_TIME_CONSTANT] * (1.0 - decay)
+    return np.mod(heading + turned, 360.0), steady + transient * decay
+
+
+@kernel
+def advance(x, y, heading, speed, dt):
+    """A ship moved along its (new) heading: paper Eq. 3 in the nautical convention, ``x += s·Δt·sin(ψ)``,
+    ``y += s·Δt·cos(ψ)`` (x east, y north, ψ clockwise from north)."""
+    psi = heading * DEG
+    run = speed * dt
+    return x + run * math.sin(psi), y + run * math.cos(psi)
+
+
+@kernel
+def move_ships(x, y, heading, speed, rudder, rate, alive, actions, steps, rudder_draw, new_rudder, change_prob,
+               random_mover, policy_cols, mover_actions, p, size):  # fmt: skip
+    """One step of the ``(E, N)`` moving ships of a world, in place (the agents first, A = ``alive.shape[1]``).
+
+    Live agents apply their actions (a finished agent keeps its speed, rudder, heading and position) and count
+    the step; a random mover takes the rudder ``new_rudder`` where its draw ``rudder_draw`` is below
+    ``change_prob``; the policy movers (moving-ship indices ``policy_cols``) apply ``mover_actions``; every
+    moving ship then turns and moves. Returns whether some mover left the ``size`` × ``size`` arena.
+    """
+    E, N = x.shape
+    A = alive.shape[1]
+    out = False
+    for e in range(E):
+        for i in range(A):
+            if alive[e, i]:
+                steps[e, i] += 1
+                speed[e, i], rudder[e, i] = apply_action(speed[e, i], rudder[e, i], actions[e, i], p)
+        for m in range(N - A):
+            if random_mover[m] and rudder_draw[e, m] < change_prob:
+                rudder[e, A + m] = new_rudder[e, m]
+        for k in range(policy_cols.size):
+            j = policy_cols[k]
+            speed[e, j], rudder[e, j] = apply_action(speed[e, j], rudder[e, j], mover_actions[e, k], p)
+        for j in range(N):
+            if j < A and not alive[e, j]:
+                continue
+            heading[e, j], rate[e, j] = nomoto(heading[e, j], rate[e, j], rudder[e, j], p)
+            x[e, j], y[e, j] = advance(x[e, j], y[e, j], heading[e, j], speed[e, j], p[_DT])
+            if j >= A and (x[e, j] < 0.0 or x[e, j] > size or y[e, j] < 0.0 or y[e, j] > size):
+                out = True
+    return out
 
 
 def apply_actions(
     speed: np.ndarray, rudder: np.ndarray, actions: np.ndarray, cfg: DynamicsConfig
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Apply discrete actions to speed (m/s) and rudder (deg), clipped to their bounds.
+    """:func:`apply_action` over arrays: discrete actions applied to speeds (m/s) and rudders (deg).
 
     Args:
         speed: current speeds (m/s), any shape.
-        rudder: current rudder angles (deg), same shape.
-        actions: integer actions in [0, 5), same shape.
+        rudder: current rudder angles (deg), broadcasting with it.
+        actions: integer actions in [0, 5), broadcasting with them.
         cfg: the dynamics config (steps and bounds).
 
     Returns:
-        The new ``(speed, rudder)``.
+        The new ``(speed, rudder)``, float64 arrays of the broadcast shape.
     """
-    speed = np.minimum(np.maximum(speed + cfg.speed_step * _SPEED_SIGN[actions], cfg.speed_min), cfg.speed_max)
-    rudder = np.minimum(np.maximum(rudder + cfg.rudder_step * _RUDDER_SIGN[actions], -cfg.rudder_max), cfg.rudder_max)
-    return speed, rudder
+    speed, rudder, actions = _flat(speed, rudder, np.asarray(actions, dtype=np.int64))
+    out = np.empty((2, speed.size))
+    _apply_actions(speed.ravel(), rudder.ravel(), actions.ravel(), dynamics_constants(cfg), out)
+    return out[0].reshape(speed.shape), out[1].reshape(speed.shape)
 
 
 def nomoto_step(
     heading: np.ndarray, rate: np.ndarray, rudder: np.ndarray, cfg: DynamicsConfig
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Advance heading (deg) and rate of turn (deg/s) over one step with the rudder held (ZOH).
-
-    ``r(t) = K·δ + (r₀ - K·δ)·exp(-t/T)``, so after Δt the rate is ``r₁ = K·δ + (r₀ - K·δ)·e``
-    with ``e = exp(-Δt/T)`` and the heading has turned by ``K·δ·Δt + (r₀ - K·δ)·T·(1 - e)``.
-
-    Returns:
-        The new ``(heading, rate)``; heading wrapped to [0, 360] (``np.mod`` of a negative angle smaller than
-        the rounding of 360 gives exactly 360.0, the same direction as 0).
-    """
-    decay = math.exp(-cfg.dt / cfg.nomoto_time_constant)
-    steady = cfg.nomoto_gain * rudder
-    transient = rate - steady
-    turned = steady * cfg.dt + transient * cfg.nomoto_time_constant * (1.0 - decay)
-    return np.mod(heading + turned, 360.0), steady + transient * decay
+    """:func:`nomoto` over arrays: the new ``(heading, rate)`` (deg, deg/s) of broadcast headings, rates and
+    rudders held over one step."""
+    heading, rate, rudder = _flat(heading, rate, rudder)
+    out = np.empty((2, heading.size))
+    _nomoto_steps(heading.ravel(), rate.ravel(), rudder.ravel(), dynamics_constants(cfg), out)
+    return out[0].reshape(heading.shape), out[1].reshape(heading.shape)
 
 
 def advance_position(
     x: np.ndarray, y: np.ndarray, heading: np.ndarray, speed: np.ndarray, dt: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Move ships along their (new) heading: paper Eq. 3 in the nautical convention.
+    """:func:`advance` over arrays: the new ``(x, y)`` (m) of ships moving ``speed·dt`` along ``heading``."""
+    x, y, heading, speed = _flat(x, y, heading, speed)
+    out = np.empty((2, x.size))
+    _advances(x.ravel(), y.ravel(), heading.ravel(), speed.ravel(), float(dt), out)
+    return out[0].reshape(x.shape), out[1].reshape(x.shape)
 
-    ``x += s·Δt·sin(ψ)``, ``y += s·Δt·cos(ψ)`` (x east, y north, ψ clockwise from north).
-    """
-    psi = np.deg2rad(heading)
-    run = speed * dt
-    return x + run * np.sin(psi), y + run * np.cos(psi)
+
+def _flat(*arrays):
+    """The arrays broadcast together, contiguous (float64 unless already integer)."""
+    arrays = [np.asarray(a) if np.asarray(a).dtype.kind in "iu" else np.asarray(a, dtype=np.float64) for a in arrays]
+    return [np.ascontiguousarray(a) for a in np.broadcast_arrays(*arrays)]
+
+
+@kernel
+def _apply_actions(speed, rudder, actions, p, out):
+    for k in range(speed.size):
+        out[0, k], out[1, k] = apply_action(speed[k], rudder[k], actions[k], p)
+
+
+@kernel
+def _nomoto_steps(heading, rate, rudder, p, out):
+    for k in range(heading.size):
+        out[0, k], out[1, k] = nomoto(heading[k], rate[k], rudder[k], p)
+
+
+@kernel
+def _advances(x, y, heading, speed, dt, out):
+    for k in range(x.size):
+        out[0, k], out[1, k] = advance(x[k], y[k], heading[k], speed[k], dt)

@@ -93,11 +93,15 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
+import math
+
 import numpy as np
 
 from marine_pz.core import colregs
 from marine_pz.core.colregs import wrap180
 from marine_pz.core.config import JudgeConfig
+from marine_pz.core.jit import DEG, kernel
+from marine_pz.core.jit import wrap180 as wrap180_scalar
 
 __all__ = [
     "ROLE_NAMES",
@@ -735,11 +739,57 @@ _CLASS_OF_ROLE = np.array([colregs.NONE, colregs.OVERTAKING, colregs.STAND_ON, c
 """The grid class (``marine_pz.core.colregs`` codes) of each role code, for the rules reading of the grid."""
 
 
+def judge_constants(cfg: JudgeConfig) -> np.ndarray:
+    """The float64 numbers of :func:`rules_class`: encounter range, risk TCPA and DCPA, the head-on sector and
+    the abaft-the-beam angle."""
+    return np.array([cfg.encounter_range, cfg.risk_tcpa, cfg.risk_dcpa, cfg.head_on_sector, cfg.abaft_beam])
+
+
 def rules_classes(dx, dy, own_heading, own_speed, other_heading, other_speed, cfg: JudgeConfig) -> np.ndarray:
     """The rules reading of the grid's classes (``ColregConfig.colreg_reading="rules"``): each pair's role by
     this judge's definitions at this step, where the pair is at risk of collision at this step, as a
     ``marine_pz.core.colregs`` class code (overtaking, stand-on for being overtaken or crossing, head-on,
-    give-way; ``NONE`` where not at risk). Arguments as :func:`pair_quantities`."""
-    g = pair_quantities(dx, dy, own_heading, own_speed, other_heading, other_speed)
-    classes = _CLASS_OF_ROLE[role_codes(g["beta"], g["alpha"], cfg)]
-    return np.where(at_risk(g, cfg), classes, colregs.NONE).astype(np.int8)
+    give-way; ``NONE`` where not at risk). Arguments as :func:`pair_quantities`; :func:`rules_class` over
+    broadcast arrays."""
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (dx, dy, own_heading, own_speed,
+                                                                          other_heading, other_speed)))  # fmt: skip
+    out = np.empty(arrays[0].shape, np.int8)
+    _rules_classes(*(np.ascontiguousarray(a).ravel() for a in arrays), judge_constants(cfg), out.reshape(-1))
+    return out
+
+
+@kernel
+def rules_class(dx, dy, own_heading, own_speed, other_heading, other_speed, encounter_range, risk_tcpa, risk_dcpa,
+                head_on_sector, abaft_beam):  # fmt: skip
+    """:func:`rules_classes` of one pair, the numbers those of :func:`judge_constants`."""
+    own_rad, other_rad = own_heading * DEG, other_heading * DEG
+    wx = other_speed * math.sin(other_rad) - own_speed * math.sin(own_rad)
+    wy = other_speed * math.cos(other_rad) - own_speed * math.cos(own_rad)
+    w2 = wx * wx + wy * wy
+    tcpa = -(dx * wx + dy * wy) / w2 if w2 > 1e-9 else 0.0
+    r = math.hypot(dx, dy)
+    dcpa = math.hypot(dx + tcpa * wx, dy + tcpa * wy) if tcpa > 0 else r
+    if not (r <= encounter_range and tcpa > 0 and tcpa <= risk_tcpa and dcpa < risk_dcpa):
+        return colregs.NONE
+    bearing_to_b = math.atan2(dx, dy) * (180.0 / math.pi)
+    beta = wrap180_scalar(bearing_to_b - own_heading)
+    alpha = wrap180_scalar(bearing_to_b + 180.0 - other_heading)
+    ab, aa, theta = abs(beta), abs(alpha), abaft_beam
+    if aa > theta:
+        role = OVERTAKING
+    elif ab > theta:
+        role = OVERTAKEN
+    elif ab <= head_on_sector and aa <= head_on_sector:
+        role = HEAD_ON
+    elif beta >= 0 and beta <= theta:
+        role = GIVE_WAY
+    else:
+        role = CROSSING
+    return _CLASS_OF_ROLE[role]
+
+
+@kernel
+def _rules_classes(dx, dy, own_heading, own_speed, other_heading, other_speed, p, out):
+    for k in range(dx.size):
+        out[k] = rules_class(dx[k], dy[k], own_heading[k], own_speed[k], other_heading[k], other_speed[k], p[0], p[1],
+                             p[2], p[3], p[4])  # fmt: skip

@@ -24,9 +24,10 @@ import numpy as np
 
 from marine_pz.core import colregs
 from marine_pz.core.config import MOVER_BEHAVIORS, EnvConfig
-from marine_pz.core.dynamics import advance_position, apply_actions, nomoto_step
-from marine_pz.core.grid import GridLayout, build_grids
-from marine_pz.core.judge import JudgeTracker, at_risk, closing_quantities, pair_geometry, rules_classes
+from marine_pz.core.dynamics import dynamics_constants, move_ships
+from marine_pz.core.grid import GridLayout, observer_grid, tally
+from marine_pz.core.jit import kernel
+from marine_pz.core.judge import JudgeTracker, at_risk, closing_quantities, judge_constants, pair_geometry, rules_class
 from marine_pz.core.scenario import Scenario
 
 __all__ = ["AUTO_RESET_MODES", "OUTCOME_NAMES", "StepResult", "World"]
@@ -39,9 +40,6 @@ _RANDOM, _CONSTANT, _POLICY = (MOVER_BEHAVIORS.index(b) for b in ("random", "con
 _MAX_SPAWN_TRIES = 10_000
 _FAIR_CANDIDATES = 32
 """Candidate worlds drawn at once per environment under fair starts."""
-_FIRST_OUTCOME = np.array([RUNNING, WALL, STATIC, SHIP, GOAL, TIMEOUT, RUNNING], dtype=np.int8)
-"""The outcome of each column of :meth:`World._check_outcomes`'s conditions: not alive, wall, static, ship, goal,
-timeout, none."""
 
 
 @dataclass(frozen=True)
@@ -143,12 +141,11 @@ class World:
         self.just_ended = np.zeros((E, A), dtype=bool)
         self._eye = np.eye(A, N, dtype=bool)  # agent i is moving ship i
         self._not_self = ~self._eye
-        self._hit = np.zeros((E, A, len(_FIRST_OUTCOME)), dtype=bool)  # scratch of _check_outcomes
-        self._hit[..., -1] = True
         # The (agent, other moving ship) pairs: agent a's k-th other ship is moving ship pair_others[a, k].
         others = [[j for j in range(N) if j != a] for a in range(A)]
         self.pair_others = np.array(others, dtype=np.intp).reshape(A, N - 1)
         self._rows = np.arange(A)[:, None]
+        self._agent_cols = np.arange(A)
         # The last observation's COLREG code and horizon flag of each (agent, other moving ship) pair, in the
         # pair order of ``pair_others``; ``classes`` and ``in_horizon`` spread them over (agent, moving ship).
         self.pair_classes = np.zeros((E, A, N - 1), dtype=np.int8)
@@ -164,6 +161,13 @@ class World:
         reward_of[[WALL, STATIC, SHIP]] = ep.collision_reward
         reward_of[GOAL], reward_of[TIMEOUT] = ep.goal_reward, ep.timeout_reward
         self._reward_of = reward_of
+        self._outcome_constants = np.array([0.5 * w.arena_size, w.hitbox_radius**2, w.goal_radius**2, ep.max_steps])
+        self._dynamics = dynamics_constants(config.dynamics)
+        self._no_draws = np.zeros((E, 0))
+        self._no_mover_actions = np.zeros((E, 0), dtype=np.int64)
+        self._views = {None: self._view_arrays(config, self.layout, S, N)}
+        if mover_config is not None:
+            self._views["movers"] = self._view_arrays(mover_config, self.mover_layout, S, N)
         # The COLREG reward shaping: the judge (SPEC §10) follows every (agent, moving ship) pair.
         self.judge = JudgeTracker(E, A, N, config.judge, jump=0.5 * w.arena_size) if ep.colreg_penalty > 0 else None
         self.colreg_charges = np.zeros((E, A, N), dtype=np.int16)
@@ -450,54 +454,38 @@ class World:
     def _advance(self, actions: np.ndarray, mover_actions: np.ndarray | None) -> StepResult:
         """:meth:`step` with ``actions`` already checked: an ``(E, A)`` integer array in [0, 5)."""
         E, A, M = self.n_envs, self.n_agents, self.n_movers
-        d, w = self.config.dynamics, self.config.world
+        w = self.config.world
         alive = self.alive
-        self.steps += alive
-
-        # Finished agents keep their speed and rudder (action 0) and their position (moving is False).
-        self.speed[:, :A], self.rudder[:, :A] = apply_actions(
-            self.speed[:, :A], self.rudder[:, :A], np.where(alive, actions, 0), d
-        )
-        if M:
-            change = (self.rng.random((E, M)) < w.mover_rudder_change_prob) & self._random_mover
-            new_rudder = self.rng.uniform(-d.rudder_max, d.rudder_max, (E, M))
-            np.copyto(self.rudder[:, A:], new_rudder, where=change)
+        # Every environment draws its movers' rudder changes (whether random movers or not), then the changes.
+        draw = self.rng.random((E, M)) if M else self._no_draws
+        new_rudder = self.rng.uniform(-self.config.dynamics.rudder_max, self.config.dynamics.rudder_max, (E, M)) \
+            if M else self._no_draws  # fmt: skip
         if self.n_policy_movers:
             if mover_actions is None:
                 raise ValueError(f"this world has {self.n_policy_movers} policy movers: pass mover_actions")
-            cols = self._policy_cols
-            mover_actions = _check_actions(mover_actions, (E, cols.size), "mover_actions")
-            self.speed[:, cols], self.rudder[:, cols] = apply_actions(
-                self.speed[:, cols], self.rudder[:, cols], mover_actions, d
-            )
+            mover_actions = _check_actions(mover_actions, (E, self._policy_cols.size), "mover_actions")
         elif mover_actions is not None and np.size(mover_actions):
             raise ValueError("mover_actions given, but this world has no policy movers")
-
-        moving = self._moving
-        moving[:, :A] = alive
-        heading, rate = nomoto_step(self.heading, self.rate, self.rudder, d)
-        np.copyto(self.heading, heading, where=moving)
-        np.copyto(self.rate, rate, where=moving)
-        self.x, self.y = advance_position(self.x, self.y, self.heading, self.speed * moving, d.dt)
-        if M:
+        else:
+            mover_actions = self._no_mover_actions
+        if move_ships(self.x, self.y, self.heading, self.speed, self.rudder, self.rate, alive, actions, self.steps,
+                      draw, new_rudder, w.mover_rudder_change_prob, self._random_mover, self._policy_cols,
+                      mover_actions, self._dynamics, w.arena_size):  # fmt: skip
             self._wrap_movers()
         if self.n_policy_movers:
             self._renew_mover_goals()
 
-        outcome = self._check_outcomes(alive)
-        ended = outcome != RUNNING
-        np.copyto(self.outcome, outcome, where=ended)
-        self.alive = np.greater(alive, ended)  # alive and not ended
-        self.just_ended = ended.copy()
-        reward, violations = self._reward_of[outcome], None
-        env_done = ~np.logical_or.reduce(self.alive, axis=1)
+        self._moving[:, :A] = alive
+        outcome, reward, env_done = self._check_outcomes(alive)
+        ended = self.just_ended
+        violations = None
         if self.judge is not None:
             violations = self._judge_step(alive, ended, env_done)
             reward = reward - np.float32(self.config.episode.colreg_penalty) * violations.astype(np.float32)
         truncated = outcome == TIMEOUT
         result = StepResult(
             reward=reward,
-            terminated=np.greater(ended, truncated),  # ended, not by timeout
+            terminated=ended ^ truncated,  # ended, not by timeout
             truncated=truncated,
             outcome=outcome,
             steps=self.steps.copy(),
@@ -518,8 +506,6 @@ class World:
         """A mover that leaves the arena reappears at a random point of the opposite edge (paper §4.1)."""
         size, A = self.config.world.arena_size, self.n_agents
         mx, my = self.x[:, A:], self.y[:, A:]
-        if not np.count_nonzero((mx < 0.0) | (mx > size) | (my < 0.0) | (my > size)):
-            return
         for coord, other in ((mx, my), (my, mx)):
             low, high = coord < 0.0, coord > size
             out = low | high
@@ -559,28 +545,21 @@ class World:
         """``(E, N, 4)`` x, y, heading, speed of the moving ships (the evaluation's trajectory records)."""
         return np.stack([self.x, self.y, self.heading, self.speed], axis=-1)
 
-    def _check_outcomes(self, alive: np.ndarray) -> np.ndarray:
-        """(E, A) int8 outcome of each live agent after the move, in SPEC §4's order (safety first)."""
-        w, A, S = self.config.world, self.n_agents, self.n_static
-        ax, ay = self.x[:, :A, None], self.y[:, :A, None]
-        half = 0.5 * w.arena_size
-        # Squared distances of every agent to every static obstacle and moving ship.
-        tx = np.concatenate([self.static_x, self.x], axis=1)[:, None, :]
-        ty = np.concatenate([self.static_y, self.y], axis=1)[:, None, :]
-        near = (ax - tx) ** 2 + (ay - ty) ** 2 <= w.hitbox_radius**2  # (E, A, S + N)
-        near[:, :, S:] &= self._moving[:, None, :]
-        near[:, :, S:] &= self._not_self
-        # One column per condition in SPEC §4's order, after "not alive" and before "none": each agent's
-        # outcome is that of its first true column.
-        ax, ay = ax[..., 0], ay[..., 0]
-        hit = self._hit  # its last column, "none", is always true
-        np.logical_not(alive, out=hit[..., 0])
-        np.greater(np.maximum(np.abs(ax - half), np.abs(ay - half)), half, out=hit[..., 1])  # wall
-        np.logical_or.reduce(near[:, :, :S], axis=-1, out=hit[..., 2])  # static
-        np.logical_or.reduce(near[:, :, S:], axis=-1, out=hit[..., 3])  # ship
-        np.less_equal((ax - self.goal_x) ** 2 + (ay - self.goal_y) ** 2, w.goal_radius**2, out=hit[..., 4])  # goal
-        np.greater_equal(self.steps, self.config.episode.max_steps, out=hit[..., 5])  # timeout
-        return _FIRST_OUTCOME[hit.argmax(axis=-1)]
+    def _check_outcomes(self, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each live agent's outcome after the move, in SPEC §4's order (safety first), recorded: the agents that
+        ended leave :attr:`alive` and enter :attr:`just_ended`.
+
+        Returns:
+            ``(outcome, reward, env_done)``: the (E, A) int8 outcome codes of this step, the (E, A) float32 rewards
+            of the outcomes and the (E,) bool environments with no agent left.
+        """
+        E, A = self.alive.shape
+        outcome, reward = np.empty((E, A), np.int8), np.empty((E, A), np.float32)
+        env_done, self.just_ended, self.alive = np.empty(E, bool), np.empty((E, A), bool), np.empty((E, A), bool)
+        _outcomes(self.x, self.y, self.static_x, self.static_y, self.goal_x, self.goal_y, alive, self._moving,
+                  self.steps, self._outcome_constants, self._reward_of, outcome, reward, self.outcome, self.alive,
+                  self.just_ended, env_done)  # fmt: skip
+        return outcome, reward, env_done
 
     # ------------------------------------------------------------------ observing
     def observe(self) -> np.ndarray:
@@ -595,36 +574,19 @@ class World:
         Returns:
             ``(E, A, C)`` float32 grids.
         """
-        A, others = self.n_agents, self.pair_others
-        ending = np.count_nonzero(self.just_ended) > 0
-        active = self.alive | self.just_ended if ending else self.alive
-        if not self.n_movers:
-            live = active.any(axis=0)  # agents observing in some environment
-            if np.count_nonzero(live) <= 1:
-                return self._observe_alone(np.flatnonzero(live), active)
-        final = self.just_ended if ending else None
-        grids, codes, visible, dx, dy = self._grids_of(slice(0, A), others, self.goal_x, self.goal_y, active, final)
-        in_horizon = visible & (dx * dx + dy * dy <= self.config.grid.horizon**2)
-        if ending:  # the classes (infos, encounters) stay those of the ships at sea (whom they never see end)
-            codes *= self.alive[..., None]
-            in_horizon &= self.alive[..., None]
-        self.pair_classes = codes
-        self.pair_in_horizon = in_horizon
-        return grids
-
-    def _observe_alone(self, live: np.ndarray, active: np.ndarray) -> np.ndarray:
-        """:meth:`observe` when there are no movers and at most one agent, ``live`` (0 or 1 index), observes in
-        every environment (``active``): it sees no moving ship, so its grid is built against no other ship,
-        without the per-pair work (the same values: the points of a ship that has left all fall in the dump
-        bin). Most episodes of a world of agents end this way."""
-        self.pair_classes = np.zeros(self.pair_classes.shape, dtype=np.int8)
-        self.pair_in_horizon = np.zeros(self.pair_in_horizon.shape, dtype=bool)
-        grids = np.zeros((self.n_envs, self.n_agents, self.layout.n_cells), dtype=np.float32)
-        if len(live):
-            col = slice(int(live[0]), int(live[0]) + 1)  # a slice: views, not copies, of the agent's arrays
-            no_others = np.empty((1, 0), dtype=np.intp)
-            goal_x, goal_y = self.goal_x[:, col], self.goal_y[:, col]
-            grids[:, col] = self._grids_of(col, no_others, goal_x, goal_y, active[:, col])[0]
+        E, A = self.alive.shape
+        active = self.alive | self.just_ended
+        self._moving[:, :A] = self.alive
+        grids = np.empty((E, A, self.layout.n_cells), np.float32)
+        self.pair_classes = np.empty(self.pair_classes.shape, np.int8)
+        self.pair_in_horizon = np.empty(self.pair_in_horizon.shape, bool)
+        # A world of agents alone in which at most one agent observes: the ships it could see have all left (the
+        # tally of the sums is that of an observer who sees no ship; the values are the same to a few ulps).
+        alone = not self.n_movers and np.count_nonzero(active.any(axis=0)) <= 1
+        _observe(self.x, self.y, self.heading, self.speed, self._agent_cols, self.pair_others, self.goal_x,
+                 self.goal_y, self.static_x, self.static_y, self._moving, active, self.just_ended, self.alive,
+                 self.config.grid.horizon**2, alone, *self._views[None], grids, self.pair_classes,
+                 self.pair_in_horizon)  # fmt: skip
         return grids
 
     @property
@@ -651,74 +613,26 @@ class World:
         Returns:
             ``(E, P)`` float32 grids, P the number of policy movers (mover order).
         """
-        active = np.ones((self.n_envs, self.n_policy_movers), dtype=bool)  # a mover never leaves the world
-        others, goal_x, goal_y = self._mover_others, self.mover_goal_x, self.mover_goal_y
-        return self._grids_of(self._policy_cols, others, goal_x, goal_y, active, view=self.mover_config)[0]
+        E, P = self.n_envs, self.n_policy_movers
+        active = np.ones((E, P), dtype=bool)  # a mover never leaves the world
+        self._moving[:, : self.n_agents] = self.alive
+        grids = np.empty((E, P, self.mover_layout.n_cells), np.float32)
+        codes = np.empty((E, P, self._mover_others.shape[1]), np.int8)
+        view = self._views["movers" if "movers" in self._views else None]
+        _observe(self.x, self.y, self.heading, self.speed, self._policy_cols, self._mover_others, self.mover_goal_x,
+                 self.mover_goal_y, self.static_x, self.static_y, self._moving, active, ~active, active, 0.0, False,
+                 *view, grids, codes, codes.astype(bool))  # fmt: skip
+        return grids
 
-    def _grids_of(
-        self, cols, others: np.ndarray, goal_x: np.ndarray, goal_y: np.ndarray, active: np.ndarray, final=None,
-        view: EnvConfig | None = None,
-    ):  # fmt: skip
-        """Grids of the observers at moving-ship indices ``cols`` (a slice or an index array), each seeing the
-        moving ships ``others[i]`` (every moving ship but itself) still in the world; with ``final`` (an
-        ``(E, A)`` mask of agents that ended in the last step, the observers being every agent), those agents
-        also see each other, as the final state of their episodes. ``view``: the config whose grid and COLREG
-        sections they see (the world's, or :attr:`mover_config` for the policy movers).
-
-        Returns:
-            ``(grids, codes, visible, dx, dy)``: the ``(E, O, C)`` grids, and per (observer, target) pair the
-            COLREG code (NONE where not visible), the visibility and the world-frame offset of the target.
-        """
-        if others.shape[-1]:
-            codes, visible, dx, dy, targets = self._pair_codes(cols, others, active, final, view)
-        else:  # no other moving ship: nothing to gather or classify
-            dx = dy = np.empty((*active.shape, 0))
-            codes, visible, targets = dx.astype(np.int8), dx.astype(bool), (dx, dx, dx, dx)
-        grids = build_grids(
-            self.layout if view is None else self.mover_layout,
-            own_x=self.x[:, cols],
-            own_y=self.y[:, cols],
-            own_heading=self.heading[:, cols],
-            goal_x=goal_x,
-            goal_y=goal_y,
-            static_x=self.static_x,
-            static_y=self.static_y,
-            ship_x=targets[0],
-            ship_y=targets[1],
-            ship_heading=targets[2],
-            ship_speed=targets[3],
-            ship_visible=visible,
-            ship_class=codes,
-            observer_active=active,
-        )
-        return grids, codes, visible, dx, dy
-
-    def _pair_codes(self, cols, others: np.ndarray, active: np.ndarray, final=None, view: EnvConfig | None = None):
-        """COLREG codes of the observers at ``cols`` towards the ships ``others`` (see :meth:`_grids_of`).
-
-        Returns:
-            ``(codes, visible, dx, dy, targets)``: per (observer, target) pair the int8 code (NONE where not
-            visible), the visibility and the world-frame offset of the target (m); ``targets`` the targets' x, y,
-            heading and speed.
-        """
-        cfg = self.config if view is None else view
-        moving = self._moving
-        moving[:, : self.n_agents] = self.alive
-        tx, ty, heading, speed = self.x[:, others], self.y[:, others], self.heading[:, others], self.speed[:, others]
-        visible = moving[:, others] & active[..., None]
-        if final is not None:  # the agents that ended in the last step see each other where they stopped
-            ended = np.zeros_like(moving)
-            ended[:, : self.n_agents] = final
-            visible |= ended[:, others] & final[..., None]
-        dx, dy = tx - self.x[:, cols, None], ty - self.y[:, cols, None]
-        # The observer's heading and speed broadcast over its targets: its trigonometry once per observer.
-        own_heading, own_speed = self.heading[:, cols, None], self.speed[:, cols, None]
-        if cfg.colreg.colreg_reading == "rules":
-            codes = rules_classes(dx, dy, own_heading, own_speed, heading, speed, cfg.judge)
-        else:
-            codes = colregs.classify_batch(dx, dy, own_heading, own_speed, heading, speed, cfg.colreg, cfg.grid.horizon)
-        codes *= visible  # NONE (0) where not visible
-        return codes, visible, dx, dy, (tx, ty, heading, speed)
+    @staticmethod
+    def _view_arrays(config: EnvConfig, layout: GridLayout, S: int, N: int) -> tuple:
+        """What :func:`_observe` needs of the config a set of observers sees in a world of S static obstacles
+        and N moving ships: the COLREG reading (1: rules), the thresholds of its classes, the tallies of its
+        sums (seeing no ship, seeing the N - 1 others) and its grid layout."""
+        c, g = config.colreg, config.grid
+        thresholds = colregs.thresholds(c, g.horizon) if c.colreg_reading == "paper" else judge_constants(config.judge)
+        tallies = np.array([tally(S, 0, g.n_predictions), tally(S, N - 1, g.n_predictions)])
+        return (int(c.colreg_reading == "rules"), thresholds, tallies, *layout.arrays)
 
     @property
     def ship_names(self) -> tuple[str, ...]:
@@ -736,7 +650,98 @@ def _check_actions(actions: np.ndarray, shape: tuple[int, ...], name: str) -> np
         if not whole:
             raise ValueError(f"{name} must be integers in [0, 5), got {arr.ravel()[:8]}")
         arr = arr.astype(np.int64)
-    out_of_range = (arr < 0) | (arr >= 5)
-    if np.count_nonzero(out_of_range):
+    if arr.size and (arr.min() < 0 or arr.max() >= 5):
+        out_of_range = (arr < 0) | (arr >= 5)
         raise ValueError(f"{name} must be integers in [0, 5), got {arr[out_of_range].ravel()[:8].tolist()}")
-    return arr
+    return np.ascontiguousarray(arr, dtype=np.int64)
+
+
+@kernel
+def _outcomes(x, y, static_x, static_y, goal_x, goal_y, alive, moving, steps, p, reward_of, outcome, reward,
+              final_outcome, still, ended, env_done):  # fmt: skip
+    """The outcome of each live agent after the move, in SPEC §4's order: wall, static, ship, goal, timeout.
+
+    Args:
+        x, y: (E, N) the moving ships; static_x, static_y: (E, S); goal_x, goal_y, alive, steps: (E, A).
+        moving: (E, N) the moving ships in the world (the agents alive before the move).
+        p: half the arena, the hitbox radius squared, the goal radius squared, the step limit.
+        reward_of: (6,) float32 reward of each outcome code.
+        outcome, reward: (E, A) outputs: this step's outcome codes and their rewards.
+        final_outcome: (E, A) each agent's final outcome, set where it ended.
+        still, ended: (E, A) outputs: alive after this step, ended in it. env_done: (E,) output.
+    """
+    E, A = alive.shape
+    N, S = x.shape[1], static_x.shape[1]
+    half, hit2, goal2, max_steps = p[0], p[1], p[2], p[3]
+    for e in range(E):
+        left = False
+        for a in range(A):
+            code = RUNNING
+            if alive[e, a]:
+                ax, ay = x[e, a], y[e, a]
+                if max(abs(ax - half), abs(ay - half)) > half:
+                    code = WALL
+                else:
+                    for k in range(S):
+                        if (ax - static_x[e, k]) ** 2 + (ay - static_y[e, k]) ** 2 <= hit2:
+                            code = STATIC
+                            break
+                if code == RUNNING:
+                    for j in range(N):
+                        if j != a and moving[e, j] and (ax - x[e, j]) ** 2 + (ay - y[e, j]) ** 2 <= hit2:
+                            code = SHIP
+                            break
+                if code == RUNNING:
+                    if (ax - goal_x[e, a]) ** 2 + (ay - goal_y[e, a]) ** 2 <= goal2:
+                        code = GOAL
+                    elif steps[e, a] >= max_steps:
+                        code = TIMEOUT
+            outcome[e, a] = code
+            reward[e, a] = reward_of[code]
+            ended[e, a] = code != RUNNING
+            if code != RUNNING:
+                final_outcome[e, a] = code
+            still[e, a] = alive[e, a] and code == RUNNING
+            left = left or still[e, a]
+        env_done[e] = not left
+
+
+@kernel
+def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, static_y, moving, active, final, keep,
+             horizon2, alone, rules, thresholds, tallies, p, lookup, centers, basis, weights, grids, codes,
+             in_horizon):  # fmt: skip
+    """The grids of the observers at moving-ship indices ``cols`` and the COLREG classes of their pairs.
+
+    Observer o sees the moving ships ``others[o]`` (every moving ship but itself) that are ``moving`` (in the
+    world), if it is ``active``; an observer ending this step (``final``, observers being the agents) also sees
+    the agents that ended with it, where they stopped. Its pairs' classes (the paper's, or the judge's roles
+    with ``rules``) weight the cones; ``codes`` and ``in_horizon`` keep them, and whether the target lies within
+    the horizon, for the observers that ``keep`` them (the ships at sea).
+    """
+    E, O, K = x.shape[0], cols.size, others.shape[1]
+    tx, ty, th, ts = np.empty(K), np.empty(K), np.empty(K), np.empty(K)
+    seen, cls = np.empty(K, np.bool_), np.empty(K, np.int64)
+    acc = np.empty(grids.shape[2])
+    T = tallies[0] if alone else tallies[1]
+    for e in range(E):
+        for o in range(O):
+            c = cols[o]
+            ox, oy, oh, os = x[e, c], y[e, c], heading[e, c], speed[e, c]
+            for k in range(K):
+                j = others[o, k]
+                tx[k], ty[k], th[k], ts[k] = x[e, j], y[e, j], heading[e, j], speed[e, j]
+                dx, dy = tx[k] - ox, ty[k] - oy
+                vis = active[e, o] and (moving[e, j] or (final[e, o] and j < O and final[e, j]))
+                code = 0
+                if vis:
+                    if rules:
+                        code = rules_class(dx, dy, oh, os, th[k], ts[k], thresholds[0], thresholds[1], thresholds[2],
+                                           thresholds[3], thresholds[4])  # fmt: skip
+                    else:
+                        code = colregs.classify_pair(dx, dy, oh, os, th[k], ts[k], thresholds[0], thresholds[1],
+                                                     thresholds[2], thresholds[3])  # fmt: skip
+                seen[k], cls[k] = vis, code
+                codes[e, o, k] = code if keep[e, o] else 0
+                in_horizon[e, o, k] = vis and keep[e, o] and dx * dx + dy * dy <= horizon2
+            observer_grid(grids[e, o], acc, ox, oy, oh, goal_x[e, o], goal_y[e, o], static_x[e], static_y[e], tx, ty,
+                          th, ts, seen, cls, active[e, o], T, p, lookup, centers, basis, weights)  # fmt: skip

@@ -1,0 +1,55 @@
+"""The compiler of the simulator's kernels and the scalar helpers they share.
+
+Every hot path of :mod:`marine_pz.core` (the ships' dynamics and outcomes, the COLREG classes, the collision
+grid, the judge's per-step tracking) is a numba kernel over plain arrays: a loop over environments, ships and
+points compiled to machine code, one call per step instead of a few hundred numpy calls on arrays of a few dozen
+elements. :func:`kernel` compiles with ``cache=True``: the machine code is written next to the sources (or to
+``NUMBA_CACHE_DIR``) the first time a kernel runs and loaded from there afterwards. numba checks a cached
+kernel against its own source file only, while a kernel calls kernels of other files; so every kernel's cache
+entry is stamped with the contents of all of :mod:`marine_pz.core`, and an edit anywhere in it recompiles them.
+
+The helpers reproduce numpy's float64 arithmetic operation for operation (``np.deg2rad`` is a product with
+π/180, ``np.mod`` has numpy's sign convention), so the kernels give the same bits as the array code they
+replaced. No kernel uses fast-math: every sum and product is rounded as written.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numba
+import numpy as np
+
+__all__ = ["DEG", "ego_frame", "kernel", "wrap180"]
+
+_SOURCES = hashlib.sha256(b"".join(p.read_bytes() for p in sorted(Path(__file__).parent.glob("*.py")))).hexdigest()
+"""The stamp of every kernel's cache entry: the sources of :mod:`marine_pz.core`."""
+
+DEG = math.pi / 180.0
+"""Degrees to radians: ``np.deg2rad(x)`` is ``x * DEG``."""
+
+
+def kernel(func):
+    """Compile ``func`` as a cached, GIL-free nopython kernel with numpy's division semantics (a division by
+    zero gives inf or nan, as it does in numpy, instead of raising)."""
+    dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy")(func)
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    if cache_file is not None and hasattr(cache_file, "_source_stamp"):  # numba's cache internals, where present
+        cache_file._source_stamp = (cache_file._source_stamp, _SOURCES)
+    return dispatcher
+
+
+@kernel
+def wrap180(angle: float) -> float:
+    """An angle (deg) wrapped to (-180, 180]: ``180 - mod(180 - angle, 360)``, as
+    :func:`marine_pz.core.colregs.wrap180`."""
+    return 180.0 - np.mod(180.0 - angle, 360.0)
+
+
+@kernel
+def ego_frame(dx: float, dy: float, cos_h: float, sin_h: float) -> tuple[float, float]:
+    """A world-frame offset (x east, y north) in the ego frame of a ship of heading ψ (x to starboard, y
+    ahead), ``cos_h, sin_h`` = cos ψ, sin ψ: ``(dx·cos ψ − dy·sin ψ, dx·sin ψ + dy·cos ψ)``."""
+    return dx * cos_h - dy * sin_h, dx * sin_h + dy * cos_h
