@@ -106,16 +106,16 @@ def thresholds(cfg: ColregConfig, horizon: float) -> np.ndarray:
 
 
 @kernel
-def classify_pair(dx, dy, own_heading, own_speed, target_heading, target_speed, head_on_min, stern_cos, bow_cos,
-                  horizon):  # fmt: skip
-    """The class code of one (observer, target) pair; the thresholds are those of :func:`thresholds`.
+def classify_pair(dx, dy, cos_h, sin_h, own_heading, own_speed, target_heading, target_speed, head_on_min, stern_cos,
+                  bow_cos, horizon):  # fmt: skip
+    """The class code of one (observer, target) pair, ``cos_h, sin_h`` the cosine and sine of the observer's
+    heading; the thresholds are those of :func:`thresholds`.
 
     Angles are compared with a tolerance of 1e-6 degrees, so that a boundary (a bearing of exactly 90°, a
     course difference of exactly 160°) is inside its class whatever the rounding of the trigonometry.
     """
     # The target in the observer's ego frame (x to starboard, y ahead) and its course relative to the bow.
-    own_rad = own_heading * DEG
-    ex, ey = ego_frame(dx, dy, math.cos(own_rad), math.sin(own_rad))
+    ex, ey = ego_frame(dx, dy, cos_h, sin_h)
     d_psi = wrap180_scalar(target_heading - own_heading)
     phi = d_psi * DEG
     wx, wy = math.sin(phi), math.cos(phi)  # the target's course, ego frame
@@ -149,8 +149,9 @@ def classify_pair(dx, dy, own_heading, own_speed, target_heading, target_speed, 
 @kernel
 def _classify_all(dx, dy, own_heading, own_speed, target_heading, target_speed, p, out):
     for k in range(dx.size):
-        out[k] = classify_pair(dx[k], dy[k], own_heading[k], own_speed[k], target_heading[k], target_speed[k], p[0],
-                               p[1], p[2], p[3])  # fmt: skip
+        own_rad = own_heading[k] * DEG
+        out[k] = classify_pair(dx[k], dy[k], math.cos(own_rad), math.sin(own_rad), own_heading[k], own_speed[k],
+                               target_heading[k], target_speed[k], p[0], p[1], p[2], p[3])  # fmt: skip
 
 
 def classify(own: Mapping[str, float], target: Mapping[str, float], config: EnvConfig | None = None) -> str | None:

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from marine_pz.core.config import DynamicsConfig
-from marine_pz.core.jit import DEG, kernel
+from marine_pz.core.jit import DEG, kernel, mod360
 
 __all__ = [
     "ACTION_NAMES",
@@ -27,6 +27,7 @@ __all__ = [
     "dynamics_constants",
     "move_ships",
     "nomoto",
+    "wrap_movers",
     "nomoto_step",
 ]
 
@@ -70,7 +71,7 @@ def nomoto(heading, rate, rudder, p):
     steady = p[_GAIN] * rudder
     transient = rate - steady
     turned = steady * p[_DT] + transient * p[_TIME_CONSTANT] * (1.0 - decay)
-    return np.mod(heading + turned, 360.0), steady + transient * decay
+    return mod360(heading + turned), steady + transient * decay
 
 
 @kernel
@@ -90,11 +91,15 @@ def move_ships(x, y, heading, speed, rudder, rate, alive, actions, steps, rudder
     Live agents apply their actions (a finished agent keeps its speed, rudder, heading and position) and count
     the step; a random mover takes the rudder ``new_rudder`` where its draw ``rudder_draw`` is below
     ``change_prob``; the policy movers (moving-ship indices ``policy_cols``) apply ``mover_actions``; every
-    moving ship then turns and moves. Returns whether some mover left the ``size`` × ``size`` arena.
+    moving ship then turns and moves.
+
+    Returns:
+        ``(n_x, n_y)``: the movers that left the ``size`` × ``size`` arena across a west or east edge, and those
+        that left it across a north or south edge only (:func:`wrap_movers` takes that many random draws each).
     """
     E, N = x.shape
     A = alive.shape[1]
-    out = False
+    n_x = n_y = 0
     for e in range(E):
         for i in range(A):
             if alive[e, i]:
@@ -111,9 +116,35 @@ def move_ships(x, y, heading, speed, rudder, rate, alive, actions, steps, rudder
                 continue
             heading[e, j], rate[e, j] = nomoto(heading[e, j], rate[e, j], rudder[e, j], p)
             x[e, j], y[e, j] = advance(x[e, j], y[e, j], heading[e, j], speed[e, j], p[_DT])
-            if j >= A and (x[e, j] < 0.0 or x[e, j] > size or y[e, j] < 0.0 or y[e, j] > size):
-                out = True
-    return out
+            if j >= A:
+                if x[e, j] < 0.0 or x[e, j] > size:
+                    n_x += 1
+                elif y[e, j] < 0.0 or y[e, j] > size:
+                    n_y += 1
+    return n_x, n_y
+
+
+@kernel
+def wrap_movers(x, y, n_agents, size, draws_x, draws_y):
+    """Movers that left the arena reappear on the opposite edge (paper §4.1), in place: a mover beyond the west
+    (east) edge moves to the east (west) edge at the next of ``draws_x`` as its y; then one beyond the south
+    (north) edge moves to the north (south) edge at the next of ``draws_y`` as its x (movers in row-major
+    order; the draws uniform in [0, size), as many as :func:`move_ships` counted)."""
+    E, N = x.shape
+    k = 0
+    for e in range(E):
+        for j in range(n_agents, N):
+            if x[e, j] < 0.0 or x[e, j] > size:
+                x[e, j] = size if x[e, j] < 0.0 else 0.0
+                y[e, j] = draws_x[k]
+                k += 1
+    k = 0
+    for e in range(E):
+        for j in range(n_agents, N):
+            if y[e, j] < 0.0 or y[e, j] > size:
+                y[e, j] = size if y[e, j] < 0.0 else 0.0
+                x[e, j] = draws_y[k]
+                k += 1
 
 
 def apply_actions(

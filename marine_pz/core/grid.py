@@ -18,7 +18,7 @@ Every observed item contributes weighted points; a cell's value is the mean of t
   ``head_on_port_decay**i`` (its port side, ψ - cone) and ``head_on_starboard_decay**i`` (its starboard
   side, ψ + cone), and a ``give_way`` target's three rays ``give_way_decay**i``.
 
-**The kernel.** :func:`observer_grid` builds one observer's grid in four stages: the single points (goal,
+**The kernel.** :func:`grid_kernel` builds each observer's grid in four stages: the single points (goal,
 static obstacles, ships), the prediction points of each ray that can reach the horizon (:func:`ray_in_reach`; in
 the paper world most cannot), the walls (only for an observer within a horizon of an edge),
 and the means. :func:`build_grids` runs it over arrays of observers, :class:`marine_pz.core.world.World` over
@@ -40,7 +40,7 @@ from marine_pz.core import colregs as colreg_codes
 from marine_pz.core.config import EnvConfig
 from marine_pz.core.jit import DEG, kernel
 
-__all__ = ["GridLayout", "build_grids", "cell_centers", "observer_grid", "ray_in_reach"]
+__all__ = ["GridLayout", "build_grids", "cell_centers", "grid_kernel", "ray_in_reach"]
 
 _F32 = np.float32
 
@@ -91,7 +91,7 @@ class GridLayout:
     prediction points at x = m_x + v_x·b0 + v_y·b1 and y = m_y + v_x·b2 + v_y·b3, ray by ray (centre, ψ + cone,
     ψ - cone), time by time."""
     centers32: np.ndarray = field(init=False)
-    """(C, 2) float64 of the float32 cell centres, for the wall test."""
+    """(2, C) float64 of the float32 cell centres' x and y, for the wall test."""
     lookup_within: np.ndarray = field(init=False)
     """The lookup shifted by one, index 0 being the dump: where a point beyond the horizon is sent."""
     weights64: np.ndarray = field(init=False)
@@ -119,7 +119,7 @@ class GridLayout:
         constants[_RAY_COS : _RAY_COS + 3], constants[_RAY_SIN : _RAY_SIN + 3] = np.cos(off[:, 0]), np.sin(off[:, 0])
         derived = {
             "prediction_basis": np.stack([r.reshape(-1) for r in rows]).astype(np.float32).astype(np.float64),
-            "centers32": self.centers.astype(np.float32).astype(np.float64),
+            "centers32": np.ascontiguousarray(self.centers.T.astype(np.float32).astype(np.float64)),
             "lookup_within": np.concatenate([[len(self.centers)], self.lookup]),
             "weights64": self.ray_weights.reshape(len(self.ray_weights), -1).astype(np.float64),
             "constants": constants,
@@ -133,7 +133,7 @@ class GridLayout:
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:
-        """The arrays :func:`observer_grid` takes: constants, lookup, centres, prediction basis, weights."""
+        """The arrays :func:`grid_kernel` takes: constants, lookup, centres, prediction basis, weights."""
         return self.constants, self.lookup_within, self.centers32, self.prediction_basis, self.weights64
 
     @classmethod
@@ -205,12 +205,26 @@ def cell_of(ex, ey, p, lookup):
         u = _F32(_F32(ex + _F32(p[_U_SHIFT])) / d)
         v = _F32(_F32(ey + _F32(p[_V_SHIFT])) / d)
     else:
-        u = _F32(_F32(math.floor(_F32(_F32(abs(ex) / d) + _F32(0.5)))) * _F32(np.sign(ex)))
+        u = _F32(_F32(np.floor(_F32(_F32(abs(ex) / d) + _F32(0.5)))) * _F32(np.sign(ex)))
         u = _F32(u + _F32(p[_X_CORNER]))
-        v = _F32(_F32(math.floor(_F32(_F32(abs(ey) / d) + _F32(0.5)))) * _F32(np.sign(ey)))
+        v = _F32(_F32(np.floor(_F32(_F32(abs(ey) / d) + _F32(0.5)))) * _F32(np.sign(ey)))
         v = _F32(v + _F32(p[_Y_CORNER]))
-    k = int(math.floor(u)) * int(p[_STRIDE]) + int(math.floor(v))
+    # Within the horizon u and v are >= 0, where truncation is the floor.
+    k = int(u) * int(p[_STRIDE]) + int(v)
     return lookup[min(max(k, 0), lookup.size - 1)]
+
+
+@kernel
+def _walls(acc, x, y, c, s, half, wall_w, centers):
+    """Add ``wall_w`` to ``acc`` in each cell whose centre lies outside the arena, for an observer at ``(x, y)``
+    from the arena's middle with the float32 rotation ``c, s``; ``half`` (float32) half the arena's side. One
+    branch-free loop over the cells, which the compiler vectorises (faster than finding the few cells near a
+    wall)."""
+    x0, y0 = np.float64(_F32(x)), np.float64(_F32(y))
+    for k in range(centers.shape[1]):
+        wx = _F32(np.float64(_F32(x0 + c * centers[0, k])) + s * centers[1, k])
+        wy = _F32(np.float64(_F32(y0 - s * centers[0, k])) + c * centers[1, k])
+        acc[k] += wall_w * (max(abs(wx), abs(wy)) > half)
 
 
 @kernel
@@ -232,105 +246,96 @@ def ray_in_reach(mx, my, vx, vy, ray, p):
 
 
 @kernel
-def observer_grid(out, acc, ox, oy, heading, gx, gy, sx, sy, tx, ty, th, ts, seen, cls, active, T,
-                  p, lookup, centers, basis, weights):  # fmt: skip
-    """The grid of one observer into ``out`` ((C,) float32), ``acc`` a (C,) float64 scratch array.
+def grid_kernel(out, ox, oy, oh, gx, gy, sx, sy, tx, ty, th, ts, seen, cls, active, T, p, lookup, centers, basis,
+                weights):  # fmt: skip
+    """The grids of E × A observers into ``out`` ((E, A, C) float32).
 
     Args:
-        ox, oy, heading: the observer's position (m) and heading (deg).
-        gx, gy: its goal (m).
-        sx, sy: (S,) the static obstacles (m).
-        tx, ty, th, ts: (M,) the target ships' positions (m), headings (deg) and speeds (m/s).
-        seen: (M,) bool, the targets it sees; cls: (M,) their COLREG class codes.
-        active: False for an all-zero grid (an agent that has left the world).
+        ox, oy, oh: (E, A) the observers' positions (m) and headings (deg).
+        gx, gy: (E, A) their goals (m).
+        sx, sy: (E, S) the static obstacles (m).
+        tx, ty, th, ts: (E, A, M) each observer's target ships: positions (m), headings (deg), speeds (m/s).
+        seen: (E, A, M) bool, the targets each observer sees; cls: (E, A, M) their COLREG class codes.
+        active: (E, A) bool, False for an all-zero grid (an agent that has left the world).
         T: the tally (:func:`tally`), a power of two.
         p, lookup, centers, basis, weights: :attr:`GridLayout.arrays`.
     """
-    C = out.size
-    if not active:
-        out[:] = 0.0
-        return
-    acc[:] = 0.0
-    psi = heading * DEG
-    c = np.float64(_F32(math.cos(psi)))  # the rotation in float32, as the policy's input is
-    s = np.float64(_F32(math.sin(psi)))
-    # Stage 1, the single points: the goal (or the relative objective along its bearing), the static obstacles,
-    # the ships.
-    dx, dy = gx - ox, gy - oy
-    ex = _F32(np.float64(_F32(dx * c)) - dy * s)
-    ey = _F32(np.float64(_F32(dx * s)) + dy * c)
-    h32 = _F32(p[_H])
-    dist = np.hypot(ex, ey)
-    if dist > h32:
-        scale = _F32(_F32(p[_REL_GOAL]) / dist)
-        ex, ey = _F32(ex * scale), _F32(ey * scale)
-    _add(acc, cell_of(ex, ey, p, lookup), p[_GOAL_W] + T, C)
-    w = p[_STATIC_W] + T
-    for k in range(sx.size):
-        dx, dy = sx[k] - ox, sy[k] - oy
-        _add(acc, cell_of(_F32(np.float64(_F32(dx * c)) - dy * s), _F32(np.float64(_F32(dx * s)) + dy * c), p,
-                          lookup), w, C)  # fmt: skip
-    w = p[_SHIP_W] + T
-    for m in range(tx.size):
-        if seen[m]:
-            dx, dy = tx[m] - ox, ty[m] - oy
-            _add(acc, cell_of(_F32(np.float64(_F32(dx * c)) - dy * s), _F32(np.float64(_F32(dx * s)) + dy * c),
-                              p, lookup), w, C)  # fmt: skip
-    # Stage 2, the prediction cones: p = m + t·s·(sin, cos)(β + offset), β the course relative to the bow.
+    E, A = ox.shape
+    S, M, C = sx.shape[1], tx.shape[2], out.shape[2]
     R = basis.shape[1]
     P = R // 3
-    k_skip = False
-    for m in range(tx.size):
-        if not seen[m]:
-            continue
-        dx, dy = tx[m] - ox, ty[m] - oy
-        mx = np.float64(_F32(np.float64(_F32(dx * c)) - dy * s))
-        my = np.float64(_F32(np.float64(_F32(dx * s)) + dy * c))
-        beta = (th[m] - heading) * DEG
-        vx = np.float64(_F32(ts[m] * math.sin(beta)))
-        vy = np.float64(_F32(ts[m] * math.cos(beta)))
-        row = cls[m]
-        for k in range(R):
-            if k % P == 0 and not ray_in_reach(mx, my, vx, vy, k // P, p):  # the first point of a ray
-                k_skip = True
-            elif k % P == 0:
-                k_skip = False
-            if k_skip:
-                continue
-            px = _F32(np.float64(_F32(mx + vx * basis[0, k])) + vy * basis[1, k])
-            py = _F32(np.float64(_F32(my + vx * basis[2, k])) + vy * basis[3, k])
-            _add(acc, cell_of(px, py, p, lookup), weights[row, k] + T, C)
-    # Stage 3, the walls: one weight in each cell whose centre lies outside the arena (none when the observer
-    # is more than a horizon from every edge). A centre's position relative to the arena's middle, in float32:
-    # starboard = (cos ψ, -sin ψ), bow = (sin ψ, cos ψ).
-    half = _F32(p[_HALF])
-    x0 = np.float64(_F32(ox - np.float64(half)))
-    y0 = np.float64(_F32(oy - np.float64(half)))
+    acc = np.empty(C)
+    h32, half = _F32(p[_H]), _F32(p[_HALF])
     reach = p[_H] + _REACH_MARGIN
-    if abs(x0) + reach >= half or abs(y0) + reach >= half:
-        w = p[_WALL_W] + T
-        for k in range(C):
-            cx, cy = centers[k, 0], centers[k, 1]
-            wx = _F32(np.float64(_F32(x0 + c * cx)) + s * cy)
-            wy = _F32(np.float64(_F32(y0 - s * cx)) + c * cy)
-            if max(abs(wx), abs(wy)) > half:
-                acc[k] += w
-    # Stage 4, the means: a cell's total is Σw + T·n with |Σw| <= n < T/2.
+    goal_w, static_w, ship_w, wall_w = p[_GOAL_W] + T, p[_STATIC_W] + T, p[_SHIP_W] + T, p[_WALL_W] + T
     inv = 1.0 / T
-    for k in range(C):
-        total = acc[k]
-        if total == 0.0:
-            out[k] = 0.0
-        else:
-            total *= inv
-            n = np.rint(total)
-            out[k] = _F32((total - n) * T / max(n, 1.0))
-
-
-@kernel
-def _add(acc, k, w, C):
-    if k < C:
-        acc[k] += w
+    for e in range(E):
+        for a in range(A):
+            grid = out[e, a]
+            if not active[e, a]:
+                grid[:] = 0.0
+                continue
+            acc[:] = 0.0
+            x, y, heading = ox[e, a], oy[e, a], oh[e, a]
+            psi = heading * DEG
+            c = np.float64(_F32(math.cos(psi)))  # the rotation in float32, as the policy's input is
+            s = np.float64(_F32(math.sin(psi)))
+            # Stage 1, the single points: the goal (or the relative objective along its bearing), the static
+            # obstacles, the ships.
+            dx, dy = gx[e, a] - x, gy[e, a] - y
+            ex = _F32(np.float64(_F32(dx * c)) - dy * s)
+            ey = _F32(np.float64(_F32(dx * s)) + dy * c)
+            dist = np.hypot(ex, ey)
+            if dist > h32:
+                scale = _F32(_F32(p[_REL_GOAL]) / dist)
+                ex, ey = _F32(ex * scale), _F32(ey * scale)
+            k = cell_of(ex, ey, p, lookup)
+            if k < C:
+                acc[k] += goal_w
+            for j in range(S):
+                dx, dy = sx[e, j] - x, sy[e, j] - y
+                k = cell_of(_F32(np.float64(_F32(dx * c)) - dy * s), _F32(np.float64(_F32(dx * s)) + dy * c), p,
+                            lookup)  # fmt: skip
+                if k < C:
+                        acc[k] += static_w
+            for m in range(M):
+                if seen[e, a, m]:
+                    dx, dy = tx[e, a, m] - x, ty[e, a, m] - y
+                    k = cell_of(_F32(np.float64(_F32(dx * c)) - dy * s), _F32(np.float64(_F32(dx * s)) + dy * c), p,
+                                lookup)  # fmt: skip
+                    if k < C:
+                                acc[k] += ship_w
+            # Stage 2, the prediction cones: m + t·s·(sin, cos)(β + offset), β the course relative to the bow,
+            # ray by ray, the rays out of reach skipped.
+            for m in range(M):
+                if not seen[e, a, m]:
+                    continue
+                dx, dy = tx[e, a, m] - x, ty[e, a, m] - y
+                mx = np.float64(_F32(np.float64(_F32(dx * c)) - dy * s))
+                my = np.float64(_F32(np.float64(_F32(dx * s)) + dy * c))
+                beta = (th[e, a, m] - heading) * DEG
+                vx = np.float64(_F32(ts[e, a, m] * math.sin(beta)))
+                vy = np.float64(_F32(ts[e, a, m] * math.cos(beta)))
+                row = cls[e, a, m]
+                for ray in range(3):
+                    if not ray_in_reach(mx, my, vx, vy, ray, p):
+                        continue
+                    for k in range(ray * P, ray * P + P):
+                        px = _F32(np.float64(_F32(mx + vx * basis[0, k])) + vy * basis[1, k])
+                        py = _F32(np.float64(_F32(my + vx * basis[2, k])) + vy * basis[3, k])
+                        cell = cell_of(px, py, p, lookup)
+                        if cell < C:
+                                    acc[cell] += weights[row, k] + T
+            # Stage 3, the walls: one weight in each cell whose centre lies outside the arena (none for an observer
+            # more than a horizon from every edge).
+            dx, dy = x - np.float64(half), y - np.float64(half)
+            if max(abs(dx), abs(dy)) + reach >= half:  # none within a horizon of every edge
+                _walls(acc, dx, dy, c, s, half, wall_w, centers)
+            # Stage 4, the means: a cell's total is Σw + T·n with |Σw| <= n < T/2 (an empty cell's 0 gives 0/1).
+            for k in range(C):
+                total = acc[k] * inv
+                n = np.rint(total)
+                grid[k] = _F32((total - n) * T / max(n, 1.0))
 
 
 def build_grids(
@@ -380,18 +385,6 @@ def build_grids(
     active = np.ones((E, A), np.bool_) if observer_active is None else np.asarray(observer_active, dtype=np.bool_)
     out = np.empty((E, A, layout.n_cells), np.float32)
     T = tally(statics[0].shape[1], M, len(layout.prediction_times))
-    _build(out, *(np.ascontiguousarray(a) for a in own), *statics, *ships, visible, classes,
-           np.ascontiguousarray(active), T, *layout.arrays)  # fmt: skip
+    grid_kernel(out, *(np.ascontiguousarray(a) for a in own), *statics, *ships, visible, classes,
+                np.ascontiguousarray(active), T, *layout.arrays)  # fmt: skip
     return out
-
-
-@kernel
-def _build(out, ox, oy, oh, gx, gy, sx, sy, tx, ty, th, ts, seen, cls, active, T, p, lookup, centers, basis,
-           weights):  # fmt: skip
-    E, A = ox.shape
-    acc = np.empty(out.shape[2])
-    for e in range(E):
-        for a in range(A):
-            observer_grid(out[e, a], acc, ox[e, a], oy[e, a], oh[e, a], gx[e, a], gy[e, a], sx[e], sy[e],
-                          tx[e, a], ty[e, a], th[e, a], ts[e, a], seen[e, a], cls[e, a], active[e, a], T, p, lookup,
-                          centers, basis, weights)  # fmt: skip

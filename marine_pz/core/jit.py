@@ -22,7 +22,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-__all__ = ["DEG", "ego_frame", "kernel", "wrap180"]
+__all__ = ["DEG", "ego_frame", "kernel", "mod360", "wrap180"]
 
 _SOURCES = hashlib.sha256(b"".join(p.read_bytes() for p in sorted(Path(__file__).parent.glob("*.py")))).hexdigest()
 """The stamp of every kernel's cache entry: the sources of :mod:`marine_pz.core`."""
@@ -31,10 +31,18 @@ DEG = math.pi / 180.0
 """Degrees to radians: ``np.deg2rad(x)`` is ``x * DEG``."""
 
 
-def kernel(func):
+def kernel(func=None, *, inline: bool = False):
     """Compile ``func`` as a cached, GIL-free nopython kernel with numpy's division semantics (a division by
-    zero gives inf or nan, as it does in numpy, instead of raising)."""
-    dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy")(func)
+    zero gives inf or nan, as it does in numpy, instead of raising).
+
+    ``inline=True`` inlines it into the kernels that call it (numba's IR inlining): for the per-observer and
+    per-point kernels called in the inner loops, where a call would pass a dozen arrays, each a reference count
+    taken and dropped.
+    """
+    if func is None:
+        return lambda f: kernel(f, inline=inline)
+    options = {"inline": "always"} if inline else {}
+    dispatcher = numba.njit(cache=True, nogil=True, error_model="numpy", **options)(func)
     cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
     if cache_file is not None and hasattr(cache_file, "_source_stamp"):  # numba's cache internals, where present
         cache_file._source_stamp = (cache_file._source_stamp, _SOURCES)
@@ -45,7 +53,13 @@ def kernel(func):
 def wrap180(angle: float) -> float:
     """An angle (deg) wrapped to (-180, 180]: ``180 - mod(180 - angle, 360)``, as
     :func:`marine_pz.core.colregs.wrap180`."""
-    return 180.0 - np.mod(180.0 - angle, 360.0)
+    return 180.0 - mod360(180.0 - angle)
+
+
+@kernel
+def mod360(angle: float) -> float:
+    """``np.mod(angle, 360)``, skipping the remainder for an angle already in (0, 360) (the same bits)."""
+    return angle if 0.0 < angle < 360.0 else np.mod(angle, 360.0)
 
 
 @kernel

@@ -759,12 +759,13 @@ def rules_classes(dx, dy, own_heading, own_speed, other_heading, other_speed, cf
 
 
 @kernel
-def rules_class(dx, dy, own_heading, own_speed, other_heading, other_speed, encounter_range, risk_tcpa, risk_dcpa,
-                head_on_sector, abaft_beam):  # fmt: skip
-    """:func:`rules_classes` of one pair, the numbers those of :func:`judge_constants`."""
-    own_rad, other_rad = own_heading * DEG, other_heading * DEG
-    wx = other_speed * math.sin(other_rad) - own_speed * math.sin(own_rad)
-    wy = other_speed * math.cos(other_rad) - own_speed * math.cos(own_rad)
+def rules_class(dx, dy, cos_h, sin_h, own_heading, own_speed, other_heading, other_speed, encounter_range, risk_tcpa,
+                risk_dcpa, head_on_sector, abaft_beam):  # fmt: skip
+    """:func:`rules_classes` of one pair, ``cos_h, sin_h`` the cosine and sine of the own heading, the numbers
+    those of :func:`judge_constants`."""
+    other_rad = other_heading * DEG
+    wx = other_speed * math.sin(other_rad) - own_speed * sin_h
+    wy = other_speed * math.cos(other_rad) - own_speed * cos_h
     w2 = wx * wx + wy * wy
     tcpa = -(dx * wx + dy * wy) / w2 if w2 > 1e-9 else 0.0
     r = math.hypot(dx, dy)
@@ -791,5 +792,6 @@ def rules_class(dx, dy, own_heading, own_speed, other_heading, other_speed, enco
 @kernel
 def _rules_classes(dx, dy, own_heading, own_speed, other_heading, other_speed, p, out):
     for k in range(dx.size):
-        out[k] = rules_class(dx[k], dy[k], own_heading[k], own_speed[k], other_heading[k], other_speed[k], p[0], p[1],
-                             p[2], p[3], p[4])  # fmt: skip
+        own_rad = own_heading[k] * DEG
+        out[k] = rules_class(dx[k], dy[k], math.cos(own_rad), math.sin(own_rad), own_heading[k], own_speed[k],
+                             other_heading[k], other_speed[k], p[0], p[1], p[2], p[3], p[4])  # fmt: skip

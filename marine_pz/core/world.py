@@ -18,15 +18,16 @@ ship, goal, timeout). A finished agent leaves the world: it is no longer seen no
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from marine_pz.core import colregs
 from marine_pz.core.config import MOVER_BEHAVIORS, EnvConfig
-from marine_pz.core.dynamics import dynamics_constants, move_ships
-from marine_pz.core.grid import GridLayout, observer_grid, tally
-from marine_pz.core.jit import kernel
+from marine_pz.core.dynamics import dynamics_constants, move_ships, wrap_movers
+from marine_pz.core.grid import GridLayout, grid_kernel, tally
+from marine_pz.core.jit import DEG, kernel
 from marine_pz.core.judge import JudgeTracker, at_risk, closing_quantities, judge_constants, pair_geometry, rules_class
 from marine_pz.core.scenario import Scenario
 
@@ -163,7 +164,7 @@ class World:
         self._reward_of = reward_of
         self._outcome_constants = np.array([0.5 * w.arena_size, w.hitbox_radius**2, w.goal_radius**2, ep.max_steps])
         self._dynamics = dynamics_constants(config.dynamics)
-        self._no_draws = np.zeros((E, 0))
+        self._no_draws = np.zeros((max(E, 1), 0))
         self._no_mover_actions = np.zeros((E, 0), dtype=np.int64)
         self._views = {None: self._view_arrays(config, self.layout, S, N)}
         if mover_config is not None:
@@ -468,10 +469,14 @@ class World:
             raise ValueError("mover_actions given, but this world has no policy movers")
         else:
             mover_actions = self._no_mover_actions
-        if move_ships(self.x, self.y, self.heading, self.speed, self.rudder, self.rate, alive, actions, self.steps,
-                      draw, new_rudder, w.mover_rudder_change_prob, self._random_mover, self._policy_cols,
-                      mover_actions, self._dynamics, w.arena_size):  # fmt: skip
-            self._wrap_movers()
+        n_x, n_y = move_ships(self.x, self.y, self.heading, self.speed, self.rudder, self.rate, alive, actions,
+                              self.steps, draw, new_rudder, w.mover_rudder_change_prob, self._random_mover,
+                              self._policy_cols, mover_actions, self._dynamics, w.arena_size)  # fmt: skip
+        if n_x or n_y:  # movers that left the arena reappear on the opposite edge (paper §4.1)
+            size = w.arena_size
+            draws_x = self.rng.uniform(0.0, size, n_x) if n_x else self._no_draws[0]
+            draws_y = self.rng.uniform(0.0, size, n_y) if n_y else self._no_draws[0]
+            wrap_movers(self.x, self.y, A, size, draws_x, draws_y)
         if self.n_policy_movers:
             self._renew_mover_goals()
 
@@ -501,17 +506,6 @@ class World:
                 fresh[:, :A] = ended
                 self.judge.restart(self._ship_states(), fresh, fresh)
         return result
-
-    def _wrap_movers(self) -> None:
-        """A mover that leaves the arena reappears at a random point of the opposite edge (paper §4.1)."""
-        size, A = self.config.world.arena_size, self.n_agents
-        mx, my = self.x[:, A:], self.y[:, A:]
-        for coord, other in ((mx, my), (my, mx)):
-            low, high = coord < 0.0, coord > size
-            out = low | high
-            if out.any():
-                coord[low], coord[high] = size, 0.0
-                other[out] = self.rng.uniform(0.0, size, int(out.sum()))
 
     def _renew_mover_goals(self) -> None:
         """A policy mover within the goal radius of its goal is given a new one."""
@@ -719,29 +713,31 @@ def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, stati
     the horizon, for the observers that ``keep`` them (the ships at sea).
     """
     E, O, K = x.shape[0], cols.size, others.shape[1]
-    tx, ty, th, ts = np.empty(K), np.empty(K), np.empty(K), np.empty(K)
-    seen, cls = np.empty(K, np.bool_), np.empty(K, np.int64)
-    acc = np.empty(grids.shape[2])
-    T = tallies[0] if alone else tallies[1]
+    ox, oy, oh = np.empty((E, O)), np.empty((E, O)), np.empty((E, O))
+    tx, ty, th, ts = np.empty((E, O, K)), np.empty((E, O, K)), np.empty((E, O, K)), np.empty((E, O, K))
+    seen, cls = np.empty((E, O, K), np.bool_), np.empty((E, O, K), np.int64)
     for e in range(E):
         for o in range(O):
             c = cols[o]
-            ox, oy, oh, os = x[e, c], y[e, c], heading[e, c], speed[e, c]
+            ox[e, o], oy[e, o], oh[e, o] = x[e, c], y[e, c], heading[e, c]
+            own_speed = speed[e, c]
+            cos_h, sin_h = math.cos(oh[e, o] * DEG), math.sin(oh[e, o] * DEG)
             for k in range(K):
                 j = others[o, k]
-                tx[k], ty[k], th[k], ts[k] = x[e, j], y[e, j], heading[e, j], speed[e, j]
-                dx, dy = tx[k] - ox, ty[k] - oy
+                tx[e, o, k], ty[e, o, k], th[e, o, k], ts[e, o, k] = x[e, j], y[e, j], heading[e, j], speed[e, j]
+                dx, dy = x[e, j] - ox[e, o], y[e, j] - oy[e, o]
                 vis = active[e, o] and (moving[e, j] or (final[e, o] and j < O and final[e, j]))
                 code = 0
                 if vis:
                     if rules:
-                        code = rules_class(dx, dy, oh, os, th[k], ts[k], thresholds[0], thresholds[1], thresholds[2],
-                                           thresholds[3], thresholds[4])  # fmt: skip
+                        code = rules_class(dx, dy, cos_h, sin_h, oh[e, o], own_speed, heading[e, j], speed[e, j],
+                                           thresholds[0], thresholds[1], thresholds[2], thresholds[3], thresholds[4])
                     else:
-                        code = colregs.classify_pair(dx, dy, oh, os, th[k], ts[k], thresholds[0], thresholds[1],
-                                                     thresholds[2], thresholds[3])  # fmt: skip
-                seen[k], cls[k] = vis, code
+                        code = colregs.classify_pair(dx, dy, cos_h, sin_h, oh[e, o], own_speed, heading[e, j],
+                                                     speed[e, j], thresholds[0], thresholds[1], thresholds[2],
+                                                     thresholds[3])  # fmt: skip
+                seen[e, o, k], cls[e, o, k] = vis, code
                 codes[e, o, k] = code if keep[e, o] else 0
                 in_horizon[e, o, k] = vis and keep[e, o] and dx * dx + dy * dy <= horizon2
-            observer_grid(grids[e, o], acc, ox, oy, oh, goal_x[e, o], goal_y[e, o], static_x[e], static_y[e], tx, ty,
-                          th, ts, seen, cls, active[e, o], T, p, lookup, centers, basis, weights)  # fmt: skip
+    grid_kernel(grids, ox, oy, oh, goal_x, goal_y, static_x, static_y, tx, ty, th, ts, seen, cls, active,
+                tallies[0] if alone else tallies[1], p, lookup, centers, basis, weights)  # fmt: skip
