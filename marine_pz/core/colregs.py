@@ -117,11 +117,11 @@ def classify_pair(dx, dy, cos_h, sin_h, own_heading, own_speed, target_heading, 
     # The target in the observer's ego frame (x to starboard, y ahead) and its course relative to the bow.
     ex, ey = ego_frame(dx, dy, cos_h, sin_h)
     d_psi = wrap180_scalar(target_heading - own_heading)
+    if abs(d_psi) >= head_on_min and ey > 0.0:
+        return HEAD_ON
     phi = d_psi * DEG
     wx, wy = math.sin(phi), math.cos(phi)  # the target's course, ego frame
     r = math.hypot(ex, ey)
-    if abs(d_psi) >= head_on_min and ey > 0.0:
-        return HEAD_ON
     # Own ship inside the target's stern sector: the angle between the target's course and the line from
     # the target to the own ship exceeds 180° - sector/2.
     stern_r = stern_cos * r

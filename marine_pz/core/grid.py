@@ -218,8 +218,8 @@ def cell_of(ex, ey, p, lookup):
 def _walls(acc, x, y, c, s, half, wall_w, centers):
     """Add ``wall_w`` to ``acc`` in each cell whose centre lies outside the arena, for an observer at ``(x, y)``
     from the arena's middle with the float32 rotation ``c, s``; ``half`` (float32) half the arena's side. One
-    branch-free loop over the cells, which the compiler vectorises (faster than finding the few cells near a
-    wall)."""
+    branch-free loop over the cells, which the compiler vectorises (faster, measured, than finding the few cells
+    near a wall or the columns of squares that reach one)."""
     x0, y0 = np.float64(_F32(x)), np.float64(_F32(y))
     for k in range(centers.shape[1]):
         wx = _F32(np.float64(_F32(x0 + c * centers[0, k])) + s * centers[1, k])
@@ -246,12 +246,13 @@ def ray_in_reach(mx, my, vx, vy, ray, p):
 
 
 @kernel
-def grid_kernel(out, ox, oy, oh, gx, gy, sx, sy, tx, ty, th, ts, seen, cls, active, T, p, lookup, centers, basis,
-                weights):  # fmt: skip
+def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, seen, cls, active, T, p, lookup,
+                centers, basis, weights):  # fmt: skip
     """The grids of E × A observers into ``out`` ((E, A, C) float32).
 
     Args:
         ox, oy, oh: (E, A) the observers' positions (m) and headings (deg).
+        cos_h, sin_h: (E, A) the cosines and sines of the headings (``np.cos(np.deg2rad(oh))``, ...).
         gx, gy: (E, A) their goals (m).
         sx, sy: (E, S) the static obstacles (m).
         tx, ty, th, ts: (E, A, M) each observer's target ships: positions (m), headings (deg), speeds (m/s).
@@ -277,9 +278,8 @@ def grid_kernel(out, ox, oy, oh, gx, gy, sx, sy, tx, ty, th, ts, seen, cls, acti
                 continue
             acc[:] = 0.0
             x, y, heading = ox[e, a], oy[e, a], oh[e, a]
-            psi = heading * DEG
-            c = np.float64(_F32(math.cos(psi)))  # the rotation in float32, as the policy's input is
-            s = np.float64(_F32(math.sin(psi)))
+            c = np.float64(_F32(cos_h[e, a]))  # the rotation in float32, as the policy's input is
+            s = np.float64(_F32(sin_h[e, a]))
             # Stage 1, the single points: the goal (or the relative objective along its bearing), the static
             # obstacles, the ships.
             dx, dy = gx[e, a] - x, gy[e, a] - y
@@ -325,7 +325,7 @@ def grid_kernel(out, ox, oy, oh, gx, gy, sx, sy, tx, ty, th, ts, seen, cls, acti
                         py = _F32(np.float64(_F32(my + vx * basis[2, k])) + vy * basis[3, k])
                         cell = cell_of(px, py, p, lookup)
                         if cell < C:
-                                    acc[cell] += weights[row, k] + T
+                            acc[cell] += weights[row, k] + T
             # Stage 3, the walls: one weight in each cell whose centre lies outside the arena (none for an observer
             # more than a horizon from every edge).
             dx, dy = x - np.float64(half), y - np.float64(half)
@@ -385,6 +385,8 @@ def build_grids(
     active = np.ones((E, A), np.bool_) if observer_active is None else np.asarray(observer_active, dtype=np.bool_)
     out = np.empty((E, A, layout.n_cells), np.float32)
     T = tally(statics[0].shape[1], M, len(layout.prediction_times))
-    grid_kernel(out, *(np.ascontiguousarray(a) for a in own), *statics, *ships, visible, classes,
-                np.ascontiguousarray(active), T, *layout.arrays)  # fmt: skip
+    own_x, own_y, heading, goal_x, goal_y = (np.ascontiguousarray(a) for a in own)
+    psi = np.deg2rad(heading)
+    grid_kernel(out, own_x, own_y, heading, np.cos(psi), np.sin(psi), goal_x, goal_y, *statics, *ships, visible,
+                classes, np.ascontiguousarray(active), T, *layout.arrays)  # fmt: skip
     return out

@@ -713,7 +713,7 @@ def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, stati
     the horizon, for the observers that ``keep`` them (the ships at sea).
     """
     E, O, K = x.shape[0], cols.size, others.shape[1]
-    ox, oy, oh = np.empty((E, O)), np.empty((E, O)), np.empty((E, O))
+    ox, oy, oh, ocos, osin = np.empty((E, O)), np.empty((E, O)), np.empty((E, O)), np.empty((E, O)), np.empty((E, O))
     tx, ty, th, ts = np.empty((E, O, K)), np.empty((E, O, K)), np.empty((E, O, K)), np.empty((E, O, K))
     seen, cls = np.empty((E, O, K), np.bool_), np.empty((E, O, K), np.int64)
     for e in range(E):
@@ -722,6 +722,7 @@ def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, stati
             ox[e, o], oy[e, o], oh[e, o] = x[e, c], y[e, c], heading[e, c]
             own_speed = speed[e, c]
             cos_h, sin_h = math.cos(oh[e, o] * DEG), math.sin(oh[e, o] * DEG)
+            ocos[e, o], osin[e, o] = cos_h, sin_h
             for k in range(K):
                 j = others[o, k]
                 tx[e, o, k], ty[e, o, k], th[e, o, k], ts[e, o, k] = x[e, j], y[e, j], heading[e, j], speed[e, j]
@@ -739,5 +740,5 @@ def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, stati
                 seen[e, o, k], cls[e, o, k] = vis, code
                 codes[e, o, k] = code if keep[e, o] else 0
                 in_horizon[e, o, k] = vis and keep[e, o] and dx * dx + dy * dy <= horizon2
-    grid_kernel(grids, ox, oy, oh, goal_x, goal_y, static_x, static_y, tx, ty, th, ts, seen, cls, active,
+    grid_kernel(grids, ox, oy, oh, ocos, osin, goal_x, goal_y, static_x, static_y, tx, ty, th, ts, seen, cls, active,
                 tallies[0] if alone else tallies[1], p, lookup, centers, basis, weights)  # fmt: skip
