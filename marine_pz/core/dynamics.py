@@ -112,9 +112,12 @@ def move_ships(x, y, heading, speed, rudder, rate, alive, actions, steps, rudder
             j = policy_cols[k]
             speed[e, j], rudder[e, j] = apply_action(speed[e, j], rudder[e, j], mover_actions[e, k], p)
         for j in range(N):
+            if j >= A or alive[e, j]:
+                heading[e, j], rate[e, j] = nomoto(heading[e, j], rate[e, j], rudder[e, j], p)
+    for e in range(E):  # a loop of its own: the trigonometry of many ships in flight at once
+        for j in range(N):
             if j < A and not alive[e, j]:
                 continue
-            heading[e, j], rate[e, j] = nomoto(heading[e, j], rate[e, j], rudder[e, j], p)
             x[e, j], y[e, j] = advance(x[e, j], y[e, j], heading[e, j], speed[e, j], p[_DT])
             if j >= A:
                 if x[e, j] < 0.0 or x[e, j] > size:

@@ -266,6 +266,7 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
     R = basis.shape[1]
     P = R // 3
     acc = np.empty(C)
+    ego = np.empty((2, M))  # the targets' ego positions (float32 values)
     h32, half = _F32(p[_H]), _F32(p[_HALF])
     reach = p[_H] + _REACH_MARGIN
     goal_w, static_w, ship_w, wall_w = p[_GOAL_W] + T, p[_STATIC_W] + T, p[_SHIP_W] + T, p[_WALL_W] + T
@@ -297,22 +298,21 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
                 k = cell_of(_F32(np.float64(_F32(dx * c)) - dy * s), _F32(np.float64(_F32(dx * s)) + dy * c), p,
                             lookup)  # fmt: skip
                 if k < C:
-                        acc[k] += static_w
+                    acc[k] += static_w
             for m in range(M):
                 if seen[e, a, m]:
                     dx, dy = tx[e, a, m] - x, ty[e, a, m] - y
-                    k = cell_of(_F32(np.float64(_F32(dx * c)) - dy * s), _F32(np.float64(_F32(dx * s)) + dy * c), p,
-                                lookup)  # fmt: skip
+                    ex, ey = _F32(np.float64(_F32(dx * c)) - dy * s), _F32(np.float64(_F32(dx * s)) + dy * c)
+                    ego[0, m], ego[1, m] = ex, ey
+                    k = cell_of(ex, ey, p, lookup)
                     if k < C:
-                                acc[k] += ship_w
+                        acc[k] += ship_w
             # Stage 2, the prediction cones: m + t·s·(sin, cos)(β + offset), β the course relative to the bow,
             # ray by ray, the rays out of reach skipped.
             for m in range(M):
                 if not seen[e, a, m]:
                     continue
-                dx, dy = tx[e, a, m] - x, ty[e, a, m] - y
-                mx = np.float64(_F32(np.float64(_F32(dx * c)) - dy * s))
-                my = np.float64(_F32(np.float64(_F32(dx * s)) + dy * c))
+                mx, my = ego[0, m], ego[1, m]
                 beta = (th[e, a, m] - heading) * DEG
                 vx = np.float64(_F32(ts[e, a, m] * math.sin(beta)))
                 vy = np.float64(_F32(ts[e, a, m] * math.cos(beta)))

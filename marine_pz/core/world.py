@@ -140,8 +140,7 @@ class World:
         # The agents whose episode ended in the last step: observe() still draws their final grid. reset() and
         # set_state() clear it; code that sets the ships' arrays by hand should clear it too.
         self.just_ended = np.zeros((E, A), dtype=bool)
-        self._eye = np.eye(A, N, dtype=bool)  # agent i is moving ship i
-        self._not_self = ~self._eye
+        self._not_self = ~np.eye(A, N, dtype=bool)  # agent i is moving ship i
         # The (agent, other moving ship) pairs: agent a's k-th other ship is moving ship pair_others[a, k].
         others = [[j for j in range(N) if j != a] for a in range(A)]
         self.pair_others = np.array(others, dtype=np.intp).reshape(A, N - 1)
@@ -372,23 +371,18 @@ class World:
         raise RuntimeError(f"could not draw a policy mover's goal 3 goal radii away in {_MAX_SPAWN_TRIES} tries: "
                            "the arena is too small")  # fmt: skip
 
-    def _spawn_conflicts(self, ax, ay, gx, gy, x, y, sx, sy, present) -> np.ndarray:
+    def _spawn_conflicts(self, ax, ay, gx, gy, x, y, sx, sy, present, own=None) -> np.ndarray:
         """(B,) bool: some agent starts inside a hitbox or within its goal radius.
 
-        ``ax, ay, gx, gy`` (B, A) agents and goals; ``x, y`` (B, N) moving ships with ``present`` (B, N)
-        saying which count; ``sx, sy`` (B, S) statics.
+        ``ax, ay, gx, gy`` (B, A') agents and goals, agent i being moving ship ``own[i]`` (``arange(A)`` if
+        None); ``x, y`` (B, N) moving ships with ``present`` (B, N) saying which count; ``sx, sy`` (B, S)
+        statics.
         """
         w = self.config.world
-        r2 = w.hitbox_radius**2
-        to_static = (ax[..., None] - sx[:, None, :]) ** 2 + (ay[..., None] - sy[:, None, :]) ** 2
-        to_ship = (ax[..., None] - x[:, None, :]) ** 2 + (ay[..., None] - y[:, None, :]) ** 2
-        to_ship = np.where(self._eye | ~present[:, None, :], np.inf, to_ship)
-        to_goal = (ax - gx) ** 2 + (ay - gy) ** 2
-        return (
-            (to_static <= r2).any(axis=(1, 2))
-            | (to_ship <= r2).any(axis=(1, 2))
-            | (to_goal <= w.goal_radius**2).any(axis=1)
-        )
+        out = np.empty(len(ax), dtype=bool)
+        own = self._agent_cols if own is None else own
+        _spawn_conflicts(ax, ay, gx, gy, x, y, sx, sy, present, own, w.hitbox_radius**2, w.goal_radius**2, out)
+        return out
 
     def _respawn_agents(self, mask: np.ndarray) -> None:
         """Give the agents selected by ``mask`` ((E, A) bool) a new random start and goal, one index at a time."""
@@ -400,22 +394,8 @@ class World:
                 gx, gy = self._uniform_xy((B, 1))
                 present = np.concatenate([self.alive[pending], np.ones((B, self.n_movers), bool)], 1)
                 present[:, a] = False
-                eye = self._eye
-                self._eye = eye[a : a + 1]
-                try:
-                    bad = self._spawn_conflicts(
-                        ax,
-                        ay,
-                        gx,
-                        gy,
-                        self.x[pending],
-                        self.y[pending],
-                        self.static_x[pending],
-                        self.static_y[pending],
-                        present,
-                    )
-                finally:
-                    self._eye = eye
+                bad = self._spawn_conflicts(ax, ay, gx, gy, self.x[pending], self.y[pending], self.static_x[pending],
+                                            self.static_y[pending], present, self._agent_cols[a : a + 1])  # fmt: skip
                 ok = pending[~bad]
                 self.x[ok, a], self.y[ok, a] = ax[~bad, 0], ay[~bad, 0]
                 self.goal_x[ok, a], self.goal_y[ok, a] = gx[~bad, 0], gy[~bad, 0]
@@ -742,3 +722,22 @@ def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, stati
                 in_horizon[e, o, k] = vis and keep[e, o] and dx * dx + dy * dy <= horizon2
     grid_kernel(grids, ox, oy, oh, ocos, osin, goal_x, goal_y, static_x, static_y, tx, ty, th, ts, seen, cls, active,
                 tallies[0] if alone else tallies[1], p, lookup, centers, basis, weights)  # fmt: skip
+
+
+@kernel
+def _spawn_conflicts(ax, ay, gx, gy, x, y, sx, sy, present, own, hit2, goal2, out):
+    """``out[b]``: in draw b some agent i (moving ship ``own[i]``) starts within the hitbox radius of a static
+    obstacle or of another present moving ship (squared radius ``hit2``), or within its goal radius
+    (``goal2``)."""
+    B, A = ax.shape
+    for b in range(B):
+        bad = False
+        for i in range(A):
+            px, py = ax[b, i], ay[b, i]
+            for k in range(sx.shape[1]):
+                bad |= (px - sx[b, k]) ** 2 + (py - sy[b, k]) ** 2 <= hit2
+            for j in range(x.shape[1]):
+                if j != own[i] and present[b, j]:
+                    bad |= (px - x[b, j]) ** 2 + (py - y[b, j]) ** 2 <= hit2
+            bad |= (px - gx[b, i]) ** 2 + (py - gy[b, i]) ** 2 <= goal2
+        out[b] = bad
