@@ -229,13 +229,8 @@ class World:
             self._place_scenario(idx)
         else:
             self._spawn_random(idx)
-        self.rate[idx] = 0.0
-        self.alive[idx] = True
-        self.just_ended[idx] = False
-        self.steps[idx] = 0
-        self.outcome[idx] = RUNNING
-        self.episode[idx] += 1
-        self.colreg_charges[idx] = 0
+        _start_episodes(idx, self.rate, self.alive, self.just_ended, self.steps, self.outcome, self.episode,
+                        self.colreg_charges)  # fmt: skip
         if self.judge is not None:
             fresh = np.zeros(self._moving.shape, dtype=bool)
             fresh[idx] = True
@@ -261,7 +256,7 @@ class World:
         d = self.config.dynamics
         if d.speed_step <= 0:
             return self.rng.uniform(d.speed_min, d.speed_max, shape)
-        levels = int(np.floor((d.speed_max - d.speed_min) / d.speed_step + 1e-9)) + 1
+        levels = math.floor((d.speed_max - d.speed_min) / d.speed_step + 1e-9) + 1
         return d.speed_min + d.speed_step * self.rng.integers(0, levels, shape)
 
     def _spawn_random(self, idx: np.ndarray) -> None:
@@ -271,8 +266,12 @@ class World:
         pending = idx
         for _ in range(_MAX_SPAWN_TRIES):
             drawn, bad = self._draw_spawns(pending.size)
-            ok = pending[~bad]
-            self._place_spawns(ok, {k: v[~bad] for k, v in drawn.items()})
+            if np.count_nonzero(bad):
+                ok = pending[~bad]
+                drawn = {k: v[~bad] for k, v in drawn.items()}
+            else:
+                ok = pending
+            self._place_spawns(ok, drawn)
             n_ok = ok.size
             self.heading[ok] = self.rng.uniform(0.0, 360.0, (n_ok, A + M))
             self.speed[ok, :A] = self._agent_speeds((n_ok, A))
@@ -741,3 +740,17 @@ def _spawn_conflicts(ax, ay, gx, gy, x, y, sx, sy, present, own, hit2, goal2, ou
                     bad |= (px - x[b, j]) ** 2 + (py - y[b, j]) ** 2 <= hit2
             bad |= (px - gx[b, i]) ** 2 + (py - gy[b, i]) ** 2 <= goal2
         out[b] = bad
+
+
+@kernel
+def _start_episodes(rows, rate, alive, just_ended, steps, outcome, episode, charges):
+    """The environments ``rows`` start new episodes: no rate of turn, every agent alive and running, one more
+    episode counted, no COLREG charge."""
+    for e in rows:
+        rate[e] = 0.0
+        alive[e] = True
+        just_ended[e] = False
+        steps[e] = 0
+        outcome[e] = RUNNING
+        episode[e] += 1
+        charges[e] = 0
