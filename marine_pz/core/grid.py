@@ -215,6 +215,33 @@ def cell_of(ex, ey, p, lookup):
 
 
 @kernel
+def _cone(acc, mx, my, vx, vy, row, T, p, lookup, basis, weights):
+    """Add the prediction points of one target (ego position ``(mx, my)``, velocity ``(vx, vy)``, class code
+    ``row``) to ``acc``, ray by ray, the rays out of reach skipped."""
+    C, P = acc.size, basis.shape[1] // 3
+    for ray in range(3):
+        if not ray_in_reach(mx, my, vx, vy, ray, p):
+            continue
+        for k in range(ray * P, ray * P + P):
+            px = _F32(np.float64(_F32(mx + vx * basis[0, k])) + vy * basis[1, k])
+            py = _F32(np.float64(_F32(my + vx * basis[2, k])) + vy * basis[3, k])
+            cell = cell_of(px, py, p, lookup)
+            if cell < C:
+                acc[cell] += weights[row, k] + T
+
+
+@kernel
+def _means(grid, acc, T):
+    """Each cell's mean weight into ``grid`` from its total in ``acc``, Σw + T·n with |Σw| <= n < T/2 (an empty
+    cell's 0 gives 0/1): one branch-free loop, which the compiler vectorises."""
+    inv = 1.0 / T
+    for k in range(acc.size):
+        total = acc[k] * inv
+        n = np.rint(total)
+        grid[k] = _F32((total - n) * T / max(n, 1.0))
+
+
+@kernel
 def _walls(acc, x, y, c, s, half, wall_w, centers):
     """Add ``wall_w`` to ``acc`` in each cell whose centre lies outside the arena, for an observer at ``(x, y)``
     from the arena's middle with the float32 rotation ``c, s``; ``half`` (float32) half the arena's side. One
@@ -270,7 +297,6 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
     h32, half = _F32(p[_H]), _F32(p[_HALF])
     reach = p[_H] + _REACH_MARGIN
     goal_w, static_w, ship_w, wall_w = p[_GOAL_W] + T, p[_STATIC_W] + T, p[_SHIP_W] + T, p[_WALL_W] + T
-    inv = 1.0 / T
     for e in range(E):
         for a in range(A):
             grid = out[e, a]
@@ -316,26 +342,14 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
                 beta = (th[e, a, m] - heading) * DEG
                 vx = np.float64(_F32(ts[e, a, m] * math.sin(beta)))
                 vy = np.float64(_F32(ts[e, a, m] * math.cos(beta)))
-                row = cls[e, a, m]
-                for ray in range(3):
-                    if not ray_in_reach(mx, my, vx, vy, ray, p):
-                        continue
-                    for k in range(ray * P, ray * P + P):
-                        px = _F32(np.float64(_F32(mx + vx * basis[0, k])) + vy * basis[1, k])
-                        py = _F32(np.float64(_F32(my + vx * basis[2, k])) + vy * basis[3, k])
-                        cell = cell_of(px, py, p, lookup)
-                        if cell < C:
-                            acc[cell] += weights[row, k] + T
+                _cone(acc, mx, my, vx, vy, cls[e, a, m], T, p, lookup, basis, weights)
             # Stage 3, the walls: one weight in each cell whose centre lies outside the arena (none for an observer
             # more than a horizon from every edge).
             dx, dy = x - np.float64(half), y - np.float64(half)
             if max(abs(dx), abs(dy)) + reach >= half:  # none within a horizon of every edge
                 _walls(acc, dx, dy, c, s, half, wall_w, centers)
-            # Stage 4, the means: a cell's total is Σw + T·n with |Σw| <= n < T/2 (an empty cell's 0 gives 0/1).
-            for k in range(C):
-                total = acc[k] * inv
-                n = np.rint(total)
-                grid[k] = _F32((total - n) * T / max(n, 1.0))
+            # Stage 4, the means.
+            _means(grid, acc, T)
 
 
 def build_grids(
