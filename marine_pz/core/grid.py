@@ -339,6 +339,9 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
                 if not seen[e, a, m]:
                     continue
                 mx, my = ego[0, m], ego[1, m]
+                far = reach + ts[e, a, m] * p[_T_MAX]  # every point lies within s·t_max of the ship
+                if mx * mx + my * my > far * far:
+                    continue
                 beta = (th[e, a, m] - heading) * DEG
                 vx = np.float64(_F32(ts[e, a, m] * math.sin(beta)))
                 vy = np.float64(_F32(ts[e, a, m] * math.cos(beta)))
