@@ -27,8 +27,8 @@ __all__ = [
     "dynamics_constants",
     "move_ships",
     "nomoto",
-    "wrap_movers",
     "nomoto_step",
+    "wrap_movers",
 ]
 
 ACTION_NAMES = ("keep", "accelerate", "decelerate", "port", "starboard")

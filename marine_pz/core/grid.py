@@ -290,8 +290,6 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
     """
     E, A = ox.shape
     S, M, C = sx.shape[1], tx.shape[2], out.shape[2]
-    R = basis.shape[1]
-    P = R // 3
     acc = np.empty(C)
     ego = np.empty((2, M))  # the targets' ego positions (float32 values)
     h32, half = _F32(p[_H]), _F32(p[_HALF])

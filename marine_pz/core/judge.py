@@ -89,11 +89,10 @@ that episode's tracks.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any
-
-import math
 
 import numpy as np
 

@@ -553,12 +553,9 @@ class World:
         grids = np.empty((E, A, self.layout.n_cells), np.float32)
         self.pair_classes = np.empty(self.pair_classes.shape, np.int8)
         self.pair_in_horizon = np.empty(self.pair_in_horizon.shape, bool)
-        # A world of agents alone in which at most one agent observes: the ships it could see have all left (the
-        # tally of the sums is that of an observer who sees no ship; the values are the same to a few ulps).
-        alone = not self.n_movers and np.count_nonzero(active.any(axis=0)) <= 1
         _observe(self.x, self.y, self.heading, self.speed, self._agent_cols, self.pair_others, self.goal_x,
                  self.goal_y, self.static_x, self.static_y, self._moving, active, self.just_ended, self.alive,
-                 self.config.grid.horizon**2, alone, *self._views[None], grids, self.pair_classes,
+                 self.config.grid.horizon**2, *self._views[None], grids, self.pair_classes,
                  self.pair_in_horizon)  # fmt: skip
         return grids
 
@@ -593,19 +590,18 @@ class World:
         codes = np.empty((E, P, self._mover_others.shape[1]), np.int8)
         view = self._views["movers" if "movers" in self._views else None]
         _observe(self.x, self.y, self.heading, self.speed, self._policy_cols, self._mover_others, self.mover_goal_x,
-                 self.mover_goal_y, self.static_x, self.static_y, self._moving, active, ~active, active, 0.0, False,
-                 *view, grids, codes, codes.astype(bool))  # fmt: skip
+                 self.mover_goal_y, self.static_x, self.static_y, self._moving, active, ~active, active, 0.0, *view,
+                 grids, codes, codes.astype(bool))  # fmt: skip
         return grids
 
     @staticmethod
     def _view_arrays(config: EnvConfig, layout: GridLayout, S: int, N: int) -> tuple:
         """What :func:`_observe` needs of the config a set of observers sees in a world of S static obstacles
-        and N moving ships: the COLREG reading (1: rules), the thresholds of its classes, the tallies of its
-        sums (seeing no ship, seeing the N - 1 others) and its grid layout."""
+        and N moving ships: the COLREG reading (1: rules), the thresholds of its classes, the tally of its sums
+        (:func:`marine_pz.core.grid.tally`) and its grid layout."""
         c, g = config.colreg, config.grid
         thresholds = colregs.thresholds(c, g.horizon) if c.colreg_reading == "paper" else judge_constants(config.judge)
-        tallies = np.array([tally(S, 0, g.n_predictions), tally(S, N - 1, g.n_predictions)])
-        return (int(c.colreg_reading == "rules"), thresholds, tallies, *layout.arrays)
+        return (int(c.colreg_reading == "rules"), thresholds, tally(S, N - 1, g.n_predictions), *layout.arrays)
 
     @property
     def ship_names(self) -> tuple[str, ...]:
@@ -681,7 +677,7 @@ def _outcomes(x, y, static_x, static_y, goal_x, goal_y, alive, moving, steps, p,
 
 @kernel
 def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, static_y, moving, active, final, keep,
-             horizon2, alone, rules, thresholds, tallies, p, lookup, centers, basis, weights, grids, codes,
+             horizon2, rules, thresholds, T, p, lookup, centers, basis, weights, grids, codes,
              in_horizon):  # fmt: skip
     """The grids of the observers at moving-ship indices ``cols`` and the COLREG classes of their pairs.
 
@@ -710,8 +706,21 @@ def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, stati
                 code = 0
                 if vis:
                     if rules:
-                        code = rules_class(dx, dy, cos_h, sin_h, oh[e, o], own_speed, heading[e, j], speed[e, j],
-                                           thresholds[0], thresholds[1], thresholds[2], thresholds[3], thresholds[4])
+                        code = rules_class(
+                            dx,
+                            dy,
+                            cos_h,
+                            sin_h,
+                            oh[e, o],
+                            own_speed,
+                            heading[e, j],
+                            speed[e, j],
+                            thresholds[0],
+                            thresholds[1],
+                            thresholds[2],
+                            thresholds[3],
+                            thresholds[4],
+                        )
                     else:
                         code = colregs.classify_pair(dx, dy, cos_h, sin_h, oh[e, o], own_speed, heading[e, j],
                                                      speed[e, j], thresholds[0], thresholds[1], thresholds[2],
@@ -720,7 +729,7 @@ def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, stati
                 codes[e, o, k] = code if keep[e, o] else 0
                 in_horizon[e, o, k] = vis and keep[e, o] and dx * dx + dy * dy <= horizon2
     grid_kernel(grids, ox, oy, oh, ocos, osin, goal_x, goal_y, static_x, static_y, tx, ty, th, ts, seen, cls, active,
-                tallies[0] if alone else tallies[1], p, lookup, centers, basis, weights)  # fmt: skip
+                T, p, lookup, centers, basis, weights)  # fmt: skip
 
 
 @kernel

@@ -282,83 +282,49 @@ def test_batched_builder_equals_one_call_per_observer():
             np.testing.assert_allclose(batched[e, a], one[0, 0], atol=1e-6)
 
 
-def _ego_pairs(rows):
-    """Ego-frame (x, y, relative course β in degrees, speed) rows -> the arrays of ``_pairs_in_reach``."""
+def _ego_targets(rows):
+    """Ego-frame (x, y, relative course β in degrees, speed) rows -> x, y, vx, vy as the grid kernel has them."""
     rows = np.array(rows, dtype=np.float64)
     beta = np.deg2rad(rows[:, 2])
-    features = np.zeros((1, 1, len(rows), 3), np.float32)
-    features[0, 0, :, 1], features[0, 0, :, 2] = rows[:, 3] * np.sin(beta), rows[:, 3] * np.cos(beta)
-    return rows[:, 0].astype(np.float32)[None, None], rows[:, 1].astype(np.float32)[None, None], features
+    f32 = lambda a: a.astype(np.float32).astype(np.float64)  # noqa: E731
+    return f32(rows[:, 0]), f32(rows[:, 1]), f32(rows[:, 3] * np.sin(beta)), f32(rows[:, 3] * np.cos(beta))
 
 
-def test_pairs_out_of_reach_by_hand():
-    from marine_pz.core.grid import _pairs_in_reach
+def _cone_in_reach(layout, mx, my, vx, vy):
+    """(n, 3) bool: ray_in_reach of every target and ray."""
+    from marine_pz.core.grid import ray_in_reach
 
+    return np.array(
+        [[ray_in_reach(*t, ray, layout.constants) for ray in range(3)] for t in zip(mx, my, vx, vy, strict=True)]
+    )
+
+
+def test_rays_out_of_reach_by_hand():
     layout = GridLayout.from_config(EnvConfig())
     # 200 m ahead: sailing away (out), sailing at us at 5 m/s (in: 50 m after 30 s); 260 m ahead coming at us
     # (in: 110 m), 275 m (out: 125 m, the side rays farther still); 200 m to port crossing to starboard
     # (in: 112 m at 30 s); the same ship 200 m to starboard sailing on to starboard (out).
-    mx, my, features = _ego_pairs(
+    reach = _cone_in_reach(layout, *_ego_targets(
         [(0, 200, 0, 5), (0, 200, 180, 5), (0, 260, 180, 5), (0, 275, 180, 5), (-200, 100, 90, 5), (200, 100, 90, 5)]
-    )
-    assert _pairs_in_reach(layout, mx, my, features).tolist() == [1, 2, 4]
+    ))  # fmt: skip
+    assert reach.any(axis=1).tolist() == [False, True, True, False, True, False]
+    assert reach[1].tolist() == [True, True, True]  # 50 m after 30 s on the centre ray, about 65 m on the sides
+    assert reach[2].tolist() == [True, False, False]  # only the centre ray comes within 120 m
 
 
-def test_every_pair_left_out_has_all_its_points_beyond_the_horizon():
-    from marine_pz.core.grid import _pairs_in_reach
-
+def test_every_ray_left_out_has_all_its_points_beyond_the_horizon():
     layout = GridLayout.from_config(EnvConfig())
     rng = np.random.default_rng(0)
-    n = 20_000
+    n = 5_000
     rows = np.stack(
         [rng.uniform(-400, 400, n), rng.uniform(-400, 400, n), rng.uniform(-180, 180, n), rng.uniform(0, 5, n)], 1
     )
-    mx, my, features = _ego_pairs(rows)
-    kept = np.zeros(n, bool)
-    kept[_pairs_in_reach(layout, mx, my, features)] = True
-    f = features.reshape(n, 3).copy()
-    f[:, 0] = mx.ravel()
-    px = f @ layout.prediction_basis[0]
-    f[:, 0] = my.ravel()
-    py = f @ layout.prediction_basis[1]
-    reaches = (np.hypot(px, py) <= EnvConfig().grid.horizon).any(axis=1)
-    assert not (reaches & ~kept).any()  # no pair with a point inside the horizon is left out
-    assert 0.3 < 1 - kept.mean() and kept.mean() > 0.1  # and the test drops a good share of the others
-
-
-@pytest.mark.parametrize(
-    "fields", [{}, {"n_agents": 4, "n_movers": 0}, {"n_agents": 3, "n_movers": 4, "colregs": False}]
-)
-def test_grids_of_the_pairs_in_reach_equal_those_of_all_pairs(fields, monkeypatch):
-    from marine_pz.core import grid as grid_module
-    from marine_pz.core.world import World
-
-    world = World(EnvConfig.from_flat(**fields), 64, rng=np.random.default_rng(2), auto_reset="env")
-    rng = np.random.default_rng(3)
-    for step in range(120):
-        world.step(rng.integers(0, 5, (64, world.n_agents)))
-        monkeypatch.setattr(grid_module, "COMPACT_MIN_PAIRS", 0)
-        compact = world.observe()
-        monkeypatch.setattr(grid_module, "COMPACT_MIN_PAIRS", 10**9)
-        full = world.observe()
-        assert np.array_equal(compact, full), step
-
-
-@pytest.mark.parametrize("fields", [{}, {"n_agents": 3, "n_movers": 2}])
-def test_grids_do_not_depend_on_the_blocking(fields, monkeypatch):
-    """Blocks of one environment, of a few (the last one shorter) and no blocking: the same bits, with finished
-    agents (inactive observers) among them."""
-    from marine_pz.core import grid as grid_module
-    from marine_pz.core.world import World
-
-    world = World(EnvConfig.from_flat(**fields), 37, rng=np.random.default_rng(4))
-    world.reset()
-    rng = np.random.default_rng(5)
-    for step in range(60):
-        world.step(rng.integers(0, 5, (37, world.n_agents)))
-        grids = {}
-        for observers in (1, 10, 10**9):
-            monkeypatch.setattr(grid_module, "CHUNK_OBSERVERS", observers)
-            grids[observers] = world.observe()
-        assert np.array_equal(grids[1], grids[10**9]) and np.array_equal(grids[10], grids[10**9]), step
-    assert not world.alive.all() and world.alive.any()  # both kinds of observer were in the blocks
+    mx, my, vx, vy = _ego_targets(rows)
+    kept = _cone_in_reach(layout, mx, my, vx, vy)  # (n, 3)
+    b = layout.prediction_basis.reshape(4, 3, -1)  # (4, ray, time)
+    px = mx[:, None, None] + vx[:, None, None] * b[0] + vy[:, None, None] * b[1]
+    py = my[:, None, None] + vx[:, None, None] * b[2] + vy[:, None, None] * b[3]
+    reaches = (np.hypot(px, py) <= EnvConfig().grid.horizon).any(axis=2)  # (n, 3)
+    assert not (reaches & ~kept).any()  # no ray with a point inside the horizon is left out
+    assert reaches.sum() > 500  # (there are such rays)
+    assert (~kept[~reaches]).mean() > 0.9  # and nearly every other ray is left out

@@ -334,9 +334,8 @@ CONFIGS = {
     },
 }
 ENVS, ROUNDS = 60, 2
-"""Environments per world and random states per test: over 2,000 observers compared in all. These batches have
-more than ``COMPACT_MIN_PAIRS`` pairs, so the kernel draws only the pairs in reach; the edge cases, one observer
-each, take its path over every pair."""
+"""Environments per world and random states per test: over 2,000 observers compared in all, far and near
+ships among them, so that the kernel's skipping of the rays out of reach and of the far ships is checked too."""
 
 
 def compare(got: np.ndarray, want: np.ndarray, margins: np.ndarray) -> tuple[int, float]:

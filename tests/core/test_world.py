@@ -344,20 +344,26 @@ def test_classes_and_horizon_flags_of_every_agent_and_ship_pair():
         assert w.pair_in_horizon[0, a].tolist() == seen[0, a, w.pair_others[a]].tolist()
 
 
-def test_the_last_agent_left_sees_what_the_full_build_gives_it():
-    # With no movers and at most one agent left in every environment, observe() skips the per-pair work;
-    # the grids, classes and horizon flags must be those of the general build over every agent.
+def test_the_last_agent_left_sees_its_world_and_no_ship():
+    # With no movers, the last agent left in an environment sees its goal, the obstacles and the walls, and no
+    # other ship: the others have left, their grids are all zero and no pair has a class.
     w = world(3, seed=4, n_agents=4, n_movers=0, n_static=3)
     for _ in range(5):
         w.step(np.zeros((3, 4), int))
     w.alive[:] = False
     w.just_ended[:] = False  # nobody's last step
     w.alive[0, 2], w.alive[2, 2] = True, True  # agent 2 lives on in environments 0 and 2 only
-    general = w._grids_of(slice(0, 4), w.pair_others, w.goal_x, w.goal_y, w.alive)
     grids = w.observe()
-    assert np.array_equal(grids, general[0])
     assert grids[0, 2].any() and grids[2, 2].any() and not grids[1].any()
+    assert not np.delete(grids, 2, axis=1).any()
     assert not w.pair_classes.any() and not w.pair_in_horizon.any()
+    # Its grid is the one it gets alone in an empty world: the same goal, obstacles and walls, no ship.
+    alone = World(EnvConfig.from_flat(w.config, n_agents=1), 3, rng=np.random.default_rng(0))
+    for name in ("x", "y", "heading", "speed", "goal_x", "goal_y"):
+        getattr(alone, name)[:] = getattr(w, name)[:, 2:3]
+    alone.static_x[:], alone.static_y[:] = w.static_x, w.static_y
+    alone.alive[:] = w.alive[:, 2:3]
+    np.testing.assert_allclose(alone.observe()[:, 0], grids[:, 2], atol=1e-6)
     w.alive[:] = False
     assert not w.observe().any()
 
