@@ -30,7 +30,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from marine_pz.core.config import ColregConfig, EnvConfig
-from marine_pz.core.jit import DEG, ego_frame, kernel
+from marine_pz.core.jit import DEG, broadcast, ego_frame, kernel
 from marine_pz.core.jit import wrap180 as wrap180_scalar
 
 __all__ = [
@@ -85,10 +85,10 @@ def classify_batch(
     Returns:
         int8 codes (``NONE``, ``HEAD_ON``, ``OVERTAKING``, ``GIVE_WAY``, ``STAND_ON``), the broadcast shape.
     """
-    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (dx, dy, own_heading, own_speed,
-                                                                          target_heading, target_speed)))  # fmt: skip
+    arrays = broadcast(*(np.asarray(a, dtype=np.float64) for a in (dx, dy, own_heading, own_speed, target_heading,
+                                                                 target_speed)))  # fmt: skip
     out = np.empty(arrays[0].shape, np.int8)
-    _classify_all(*(np.ascontiguousarray(a).ravel() for a in arrays), thresholds(cfg, horizon), out.reshape(-1))
+    _classify_all(*(a.reshape(-1) for a in arrays), thresholds(cfg, horizon), out.reshape(-1))
     return out
 
 

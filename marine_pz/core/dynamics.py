@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from marine_pz.core.config import DynamicsConfig
-from marine_pz.core.jit import DEG, kernel, mod360
+from marine_pz.core.jit import DEG, broadcast, kernel, mod360
 
 __all__ = [
     "ACTION_NAMES",
@@ -164,9 +164,10 @@ def apply_actions(
     Returns:
         The new ``(speed, rudder)``, float64 arrays of the broadcast shape.
     """
-    speed, rudder, actions = _flat(speed, rudder, np.asarray(actions, dtype=np.int64))
+    speed, rudder, actions = broadcast(np.asarray(speed, dtype=np.float64), np.asarray(rudder, dtype=np.float64),
+                                       np.asarray(actions, dtype=np.int64))  # fmt: skip
     out = np.empty((2, speed.size))
-    _apply_actions(speed.ravel(), rudder.ravel(), actions.ravel(), dynamics_constants(cfg), out)
+    _apply_actions(speed.reshape(-1), rudder.reshape(-1), actions.reshape(-1), dynamics_constants(cfg), out)
     return out[0].reshape(speed.shape), out[1].reshape(speed.shape)
 
 
@@ -175,9 +176,9 @@ def nomoto_step(
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`nomoto` over arrays: the new ``(heading, rate)`` (deg, deg/s) of broadcast headings, rates and
     rudders held over one step."""
-    heading, rate, rudder = _flat(heading, rate, rudder)
+    heading, rate, rudder = broadcast(*(np.asarray(a, dtype=np.float64) for a in (heading, rate, rudder)))
     out = np.empty((2, heading.size))
-    _nomoto_steps(heading.ravel(), rate.ravel(), rudder.ravel(), dynamics_constants(cfg), out)
+    _nomoto_steps(heading.reshape(-1), rate.reshape(-1), rudder.reshape(-1), dynamics_constants(cfg), out)
     return out[0].reshape(heading.shape), out[1].reshape(heading.shape)
 
 
@@ -185,16 +186,10 @@ def advance_position(
     x: np.ndarray, y: np.ndarray, heading: np.ndarray, speed: np.ndarray, dt: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`advance` over arrays: the new ``(x, y)`` (m) of ships moving ``speed·dt`` along ``heading``."""
-    x, y, heading, speed = _flat(x, y, heading, speed)
+    x, y, heading, speed = broadcast(*(np.asarray(a, dtype=np.float64) for a in (x, y, heading, speed)))
     out = np.empty((2, x.size))
-    _advances(x.ravel(), y.ravel(), heading.ravel(), speed.ravel(), float(dt), out)
+    _advances(x.reshape(-1), y.reshape(-1), heading.reshape(-1), speed.reshape(-1), float(dt), out)
     return out[0].reshape(x.shape), out[1].reshape(x.shape)
-
-
-def _flat(*arrays):
-    """The arrays broadcast together, contiguous (float64 unless already integer)."""
-    arrays = [np.asarray(a) if np.asarray(a).dtype.kind in "iu" else np.asarray(a, dtype=np.float64) for a in arrays]
-    return [np.ascontiguousarray(a) for a in np.broadcast_arrays(*arrays)]
 
 
 @kernel

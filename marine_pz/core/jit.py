@@ -22,7 +22,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-__all__ = ["DEG", "ego_frame", "kernel", "mod360", "wrap180"]
+__all__ = ["DEG", "broadcast", "ego_frame", "kernel", "mod360", "wrap180"]
 
 _SOURCES = hashlib.sha256(b"".join(p.read_bytes() for p in sorted(Path(__file__).parent.glob("*.py")))).hexdigest()
 """The stamp of every kernel's cache entry: the sources of :mod:`marine_pz.core`."""
@@ -47,6 +47,15 @@ def kernel(func=None, *, inline: bool = False):
     if cache_file is not None and hasattr(cache_file, "_source_stamp"):  # numba's cache internals, where present
         cache_file._source_stamp = (cache_file._source_stamp, _SOURCES)
     return dispatcher
+
+
+def broadcast(*arrays) -> list[np.ndarray]:
+    """The arguments broadcast together, as C-contiguous arrays of their common shape (float64, unless integer or
+    bool): the inputs of a kernel's loop over ``a.reshape(-1)``, a 0-d shape staying 0-d."""
+    arrays = [np.asarray(a) for a in arrays]
+    arrays = [a if a.dtype.kind in "iub" else a.astype(np.float64, copy=False) for a in arrays]
+    shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    return [np.array(np.broadcast_to(a, shape), order="C") for a in arrays]
 
 
 @kernel

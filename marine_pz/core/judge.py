@@ -99,7 +99,7 @@ import numpy as np
 from marine_pz.core import colregs
 from marine_pz.core.colregs import wrap180
 from marine_pz.core.config import JudgeConfig
-from marine_pz.core.jit import DEG, kernel
+from marine_pz.core.jit import DEG, broadcast, kernel
 from marine_pz.core.jit import wrap180 as wrap180_scalar
 
 __all__ = [
@@ -519,12 +519,34 @@ def _first(arr: np.ndarray, hit: np.ndarray, j: int) -> None:
 
 
 def role_codes(beta: np.ndarray, alpha: np.ndarray, cfg: JudgeConfig) -> np.ndarray:
-    """The role code of A for each pair from the bearings (SPEC §10, in its test order)."""
-    ab, aa, theta = np.abs(beta), np.abs(alpha), cfg.abaft_beam
-    role = np.where((beta >= 0) & (beta <= theta), GIVE_WAY, CROSSING)
-    role = np.where((ab <= cfg.head_on_sector) & (aa <= cfg.head_on_sector), HEAD_ON, role)
-    role = np.where(ab > theta, OVERTAKEN, role)
-    return np.where(aa > theta, OVERTAKING, role).astype(np.int8)
+    """The role code of A for each pair from the bearings (SPEC §10, in its test order): :func:`role_of` over
+    broadcast arrays."""
+    beta, alpha = broadcast(np.asarray(beta, dtype=np.float64), np.asarray(alpha, dtype=np.float64))
+    out = np.empty(beta.shape, np.int8)
+    _roles(beta.reshape(-1), alpha.reshape(-1), cfg.head_on_sector, cfg.abaft_beam, out.reshape(-1))
+    return out
+
+
+@kernel
+def role_of(beta, alpha, head_on_sector, abaft_beam):
+    """The role code of A from β (bearing of B from A's bow) and α (of A from B's bow), deg: overtaking, being
+    overtaken, head-on, give-way, crossing stand-on, tested in this order."""
+    ab, aa = abs(beta), abs(alpha)
+    if aa > abaft_beam:
+        return OVERTAKING
+    if ab > abaft_beam:
+        return OVERTAKEN
+    if ab <= head_on_sector and aa <= head_on_sector:
+        return HEAD_ON
+    if beta >= 0 and beta <= abaft_beam:
+        return GIVE_WAY
+    return CROSSING
+
+
+@kernel
+def _roles(beta, alpha, head_on_sector, abaft_beam, out):
+    for k in range(beta.size):
+        out[k] = role_of(beta[k], alpha[k], head_on_sector, abaft_beam)
 
 
 def at_risk(g: Mapping[str, np.ndarray], cfg: JudgeConfig) -> np.ndarray:
@@ -532,6 +554,12 @@ def at_risk(g: Mapping[str, np.ndarray], cfg: JudgeConfig) -> np.ndarray:
     within ``risk_tcpa`` and passing nearer than ``risk_dcpa``."""
     tcpa = g["tcpa"]
     return (g["r"] <= cfg.encounter_range) & (tcpa > 0) & (tcpa <= cfg.risk_tcpa) & (g["dcpa"] < cfg.risk_dcpa)
+
+
+@kernel
+def is_at_risk(r, tcpa, dcpa, encounter_range, risk_tcpa, risk_dcpa):
+    """:func:`at_risk` of one pair."""
+    return r <= encounter_range and tcpa > 0 and tcpa <= risk_tcpa and dcpa < risk_dcpa
 
 
 def pair_geometry(state: np.ndarray, J: int, quantities=None) -> dict[str, np.ndarray]:
@@ -547,31 +575,72 @@ def pair_quantities(dx, dy, own_heading, own_speed, other_heading, other_speed) 
     """SPEC §10's quantities of (own A, other B) pairs, every argument broadcasting: ``dx, dy`` = p_B − p_A (m),
     headings (deg, nautical), speeds (m/s). Returns r, TCPA, DCPA (:func:`closing_quantities`), β (bearing of B
     from A's bow), α (of A from B's bow), the cross product e of B's heading with A's offset from B, and whether
-    A is ahead of B."""
-    g = closing_quantities(dx, dy, own_heading, own_speed, other_heading, other_speed)
-    other_rad = np.deg2rad(other_heading)
-    ub_x, ub_y = np.sin(other_rad), np.cos(other_rad)  # B's heading unit vector
-    bearing_to_b = np.degrees(np.arctan2(dx, dy))
-    qx, qy = -dx, -dy  # A minus B
-    g["beta"] = wrap180(bearing_to_b - own_heading)
-    g["alpha"] = wrap180(bearing_to_b + 180.0 - other_heading)
-    g["cross"] = ub_x * qy - ub_y * qx
-    g["ahead"] = qx * ub_x + qy * ub_y > 0
+    A is ahead of B: :func:`pair_step` over broadcast arrays."""
+    arrays = _floats(dx, dy, own_heading, own_speed, other_heading, other_speed)
+    out = np.empty((6, arrays[0].size))
+    ahead = np.empty(arrays[0].size, bool)
+    bearing = np.degrees(np.arctan2(arrays[0], arrays[1]))
+    _pair_steps(*(a.reshape(-1) for a in arrays), bearing.reshape(-1), out, ahead)
+    shape = arrays[0].shape
+    g = {k: out[i].reshape(shape) for i, k in enumerate(("r", "tcpa", "dcpa", "beta", "alpha", "cross"))}
+    g["ahead"] = ahead.reshape(shape)
     return g
 
 
 def closing_quantities(dx, dy, own_heading, own_speed, other_heading, other_speed) -> dict[str, np.ndarray]:
     """The distance r, TCPA and DCPA of pairs (SPEC §10; arguments as :func:`pair_quantities`): all that
-    :func:`at_risk` needs."""
-    own_rad, other_rad = np.deg2rad(own_heading), np.deg2rad(other_heading)
-    wx = other_speed * np.sin(other_rad) - own_speed * np.sin(own_rad)
-    wy = other_speed * np.cos(other_rad) - own_speed * np.cos(own_rad)
+    :func:`at_risk` needs; :func:`closing` over broadcast arrays."""
+    arrays = _floats(dx, dy, own_heading, own_speed, other_heading, other_speed)
+    out = np.empty((3, arrays[0].size))
+    _closings(*(a.reshape(-1) for a in arrays), out)
+    return {k: out[i].reshape(arrays[0].shape) for i, k in enumerate(("r", "tcpa", "dcpa"))}
+
+
+@kernel
+def closing(dx, dy, own_heading, own_speed, other_heading, other_speed):
+    """``(r, tcpa, dcpa)`` of one pair: ``w = v_B − v_A``, TCPA = −(d·w)/(w·w) (0 when w·w <= 1e-9), DCPA =
+    |d + TCPA·w| when TCPA > 0, else r."""
+    own_rad, other_rad = own_heading * DEG, other_heading * DEG
+    wx = other_speed * math.sin(other_rad) - own_speed * math.sin(own_rad)
+    wy = other_speed * math.cos(other_rad) - own_speed * math.cos(own_rad)
     w2 = wx * wx + wy * wy
-    moving = w2 > 1e-9
-    tcpa = np.where(moving, -(dx * wx + dy * wy) / np.where(moving, w2, 1.0), 0.0)
-    r = np.hypot(dx, dy)
-    dcpa = np.where(tcpa > 0, np.hypot(dx + tcpa * wx, dy + tcpa * wy), r)
-    return {"r": r, "tcpa": tcpa, "dcpa": dcpa}
+    tcpa = -(dx * wx + dy * wy) / w2 if w2 > 1e-9 else 0.0
+    r = math.hypot(dx, dy)
+    dcpa = math.hypot(dx + tcpa * wx, dy + tcpa * wy) if tcpa > 0 else r
+    return r, tcpa, dcpa
+
+
+@kernel
+def pair_step(dx, dy, own_heading, own_speed, other_heading, other_speed, bearing):
+    """Every quantity of :func:`pair_quantities` of one pair, ``bearing`` the direction of ``(dx, dy)``
+    (``np.degrees(np.arctan2(dx, dy))``, numpy's arctangent, which the caller computes over all pairs at
+    once): ``(r, tcpa, dcpa, beta, alpha, cross, ahead)``."""
+    r, tcpa, dcpa = closing(dx, dy, own_heading, own_speed, other_heading, other_speed)
+    other_rad = other_heading * DEG
+    ub_x, ub_y = math.sin(other_rad), math.cos(other_rad)  # B's heading unit vector
+    qx, qy = -dx, -dy  # A minus B
+    beta = wrap180_scalar(bearing - own_heading)
+    alpha = wrap180_scalar(bearing + 180.0 - other_heading)
+    return r, tcpa, dcpa, beta, alpha, ub_x * qy - ub_y * qx, qx * ub_x + qy * ub_y > 0
+
+
+@kernel
+def _pair_steps(dx, dy, own_heading, own_speed, other_heading, other_speed, bearing, out, ahead):
+    for k in range(dx.size):
+        (out[0, k], out[1, k], out[2, k], out[3, k], out[4, k], out[5, k], ahead[k]) = pair_step(
+            dx[k], dy[k], own_heading[k], own_speed[k], other_heading[k], other_speed[k], bearing[k])
+
+
+def _floats(*arrays) -> list[np.ndarray]:
+    """The arguments as float64 arrays broadcast together (:func:`marine_pz.core.jit.broadcast`)."""
+    return broadcast(*(np.asarray(a, dtype=np.float64) for a in arrays))
+
+
+@kernel
+def _closings(dx, dy, own_heading, own_speed, other_heading, other_speed, out):
+    for k in range(dx.size):
+        out[0, k], out[1, k], out[2, k] = closing(dx[k], dy[k], own_heading[k], own_speed[k], other_heading[k],
+                                                  other_speed[k])  # fmt: skip
 
 
 # ---------------------------------------------------------------------- records
@@ -750,10 +819,9 @@ def rules_classes(dx, dy, own_heading, own_speed, other_heading, other_speed, cf
     ``marine_pz.core.colregs`` class code (overtaking, stand-on for being overtaken or crossing, head-on,
     give-way; ``NONE`` where not at risk). Arguments as :func:`pair_quantities`; :func:`rules_class` over
     broadcast arrays."""
-    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in (dx, dy, own_heading, own_speed,
-                                                                          other_heading, other_speed)))  # fmt: skip
+    arrays = _floats(dx, dy, own_heading, own_speed, other_heading, other_speed)
     out = np.empty(arrays[0].shape, np.int8)
-    _rules_classes(*(np.ascontiguousarray(a).ravel() for a in arrays), judge_constants(cfg), out.reshape(-1))
+    _rules_classes(*(a.reshape(-1) for a in arrays), judge_constants(cfg), out.reshape(-1))
     return out
 
 
@@ -769,23 +837,13 @@ def rules_class(dx, dy, cos_h, sin_h, own_heading, own_speed, other_heading, oth
     tcpa = -(dx * wx + dy * wy) / w2 if w2 > 1e-9 else 0.0
     r = math.hypot(dx, dy)
     dcpa = math.hypot(dx + tcpa * wx, dy + tcpa * wy) if tcpa > 0 else r
-    if not (r <= encounter_range and tcpa > 0 and tcpa <= risk_tcpa and dcpa < risk_dcpa):
+    if not is_at_risk(r, tcpa, dcpa, encounter_range, risk_tcpa, risk_dcpa):
         return colregs.NONE
+    # The bearing with the compiled arctangent (numpy's may differ in the last bit).
     bearing_to_b = math.atan2(dx, dy) * (180.0 / math.pi)
     beta = wrap180_scalar(bearing_to_b - own_heading)
     alpha = wrap180_scalar(bearing_to_b + 180.0 - other_heading)
-    ab, aa, theta = abs(beta), abs(alpha), abaft_beam
-    if aa > theta:
-        role = OVERTAKING
-    elif ab > theta:
-        role = OVERTAKEN
-    elif ab <= head_on_sector and aa <= head_on_sector:
-        role = HEAD_ON
-    elif beta >= 0 and beta <= theta:
-        role = GIVE_WAY
-    else:
-        role = CROSSING
-    return _CLASS_OF_ROLE[role]
+    return _CLASS_OF_ROLE[role_of(beta, alpha, head_on_sector, abaft_beam)]
 
 
 @kernel
