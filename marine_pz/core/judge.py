@@ -97,7 +97,6 @@ from typing import Any
 import numpy as np
 
 from marine_pz.core import colregs
-from marine_pz.core.colregs import wrap180
 from marine_pz.core.config import JudgeConfig
 from marine_pz.core.jit import DEG, broadcast, kernel
 from marine_pz.core.jit import wrap180 as wrap180_scalar
@@ -325,176 +324,38 @@ class JudgeTracker:
         self._write(state, present, fresh, advance=False)
 
     def _write(self, state: np.ndarray, present: np.ndarray, fresh: np.ndarray | None, advance: bool) -> None:
-        """The geometry of the current step into the ring, and the runs of risk."""
-        cfg, (E, J, N), t = self.config, self.shape, self.t
+        """The geometry of the current step into the ring, and the runs of risk (:func:`_write_step`)."""
+        (E, J, N), cfg = self.shape, self.config
         state = np.asarray(state, dtype=np.float64)
         present = np.asarray(present, dtype=bool)
         if state.shape != (E, N, 4) or present.shape != (E, N):
             raise ValueError(f"state must be {(E, N, 4)} and present {(E, N)}, got {state.shape}, {present.shape}")
-        xy = state[..., :2]
-        if advance:
-            step = xy - self.prev_xy
-            self.broke = ~self.prev_present | (np.hypot(step[..., 0], step[..., 1]) > self.jump)
-        if fresh is not None:
-            self.broke = self.broke | fresh
-        g = pair_geometry(state, J)
-        valid = present[:, :J, None] & present[:, None, :] & self._not_self
-        contig = valid & ~self.broke[:, :J, None] & ~self.broke[:, None, :]
-        risk = valid & at_risk(g, cfg)
-        run = np.where(contig, self.run + 1, 1) if advance else np.where(fresh[:, :J, None] | fresh[:, None, :], 1,
-                                                                          self.run)  # fmt: skip
-        self.run = np.where(risk, run, 0)
-        slot = t % self._ring
-        ring = self.pair
-        for k in ("r", "beta", "alpha", "tcpa", "dcpa", "cross", "ahead"):
-            ring[k][slot] = g[k]
-        ring["role"][slot] = role_codes(g["beta"], g["alpha"], cfg)
-        ring["contig"][slot] = contig
-        self.own["heading"][slot], self.own["speed"][slot] = state[:, :J, 2], state[:, :J, 3]
-        self.own["own_ok"][slot] = present[:, :J] & ~self.broke[:, :J]
-        self.prev_xy, self.prev_present = xy.copy(), present.copy()
+        state = np.ascontiguousarray(state)
+        x, y = state[..., 0], state[..., 1]
+        # numpy's arctangent for the bearings, over all pairs at once (the compiled one may differ in the last bit)
+        bearing = np.degrees(np.arctan2(x[:, None, :] - x[:, :J, None], y[:, None, :] - y[:, :J, None]))
+        ring, own = self.pair, self.own
+        _write_step(self.t, self._ring, advance, state, present, np.zeros((E, N), bool) if fresh is None else
+                    np.asarray(fresh, dtype=bool), fresh is not None, bearing, self.jump, _constants(cfg),
+                    self.prev_xy, self.prev_present, self.broke, self.run, ring["r"], ring["beta"], ring["alpha"],
+                    ring["tcpa"], ring["dcpa"], ring["cross"], ring["ahead"], ring["role"], ring["contig"],
+                    own["heading"], own["speed"], own["own_ok"])  # fmt: skip
 
     def _judge(self, leaving: np.ndarray | None) -> StepVerdicts:
-        cfg, t, L = self.config, self.t, self.config.risk_steps
-        slot = t % self._ring
-        ring = self.pair
-        # Windows that do not reach this step ended at the step before.
-        live = self.active & ~self.closing
-        stop = live & ~(ring["contig"][slot] & (ring["r"][slot] <= cfg.encounter_range))
-        self.closing |= stop
-        self.k_end = np.where(stop, t - 1, self.k_end)
-        # New encounters, found risk_steps - 1 steps after their onset: replay the steps since.
-        new = ~self.active & (self.run >= L)
-        opened = bool(new.any())
-        if opened:
-            self._open(new, t - L + 1)
-        live = self.active & ~self.closing
-        self._accumulate(live, t)
-        # The steps in a duty window of each own ship (those of a new window, back to its onset).
-        duty = live & _DUTY[self.role]
-        self.duty[slot] = duty.any(axis=-1)
-        if opened:
-            new_duty = (new & duty).any(axis=-1)
-            for j in range(t - L + 1, t):
-                self.duty[j % self._ring] |= new_duty
-        if leaving is not None:
-            leaving = np.asarray(leaving, dtype=bool)
-            J = self.shape[1]
-            gone = live & (leaving[:, :J, None] | leaving[:, None, :])
-            self.closing |= gone
-            self.k_end = np.where(gone, t, self.k_end)
-        self._release_by_duty(t)
-        pending_onset = self._pending_duty_onset(leaving)
-        bits = self._violations(t, pending_onset)
-        charged = bits & ~self.charged
-        self.charged |= charged
-        done = self.closing & ~self._waiting(t, pending_onset)
-        closed = self._closed(done)
-        self.active &= ~done
-        self.closing &= ~done
-        return StepVerdicts(charged=charged, closed=closed)
-
-    def _open(self, new: np.ndarray, k0: int) -> None:
-        """Start the encounters ``new`` at step ``k0`` and replay the steps from ``k0`` to the one before now."""
-        cfg, R = self.config, self._ring
-        s0, before = k0 % R, (k0 - 1) % R
+        """Judge the current step (:func:`_judge_step`): the violations that became certain, and the encounters
+        whose judgement finished."""
+        E, _, N = self.shape
+        charged, done = np.empty(self.shape, np.int16), np.empty(self.shape, bool)
         ring, own = self.pair, self.own
-        self.active |= new
-        self.closing &= ~new
-        heading = own["heading"][s0]
-        rate = np.where(own["own_ok"][s0], wrap180(heading - own["heading"][before]), 0.0)
-        put = {
-            "role": ring["role"][s0], "k0": k0, "psi_ref": (heading + cfg.course_lead * rate)[..., None],
-            "speed0": own["speed"][s0][..., None], "min_r": np.inf, "k_cpa": k0, "beta_cpa": 0.0,
-            "first_cross": _NEVER, "first_port": _NEVER, "first_stbd": _NEVER, "first_course": _NEVER,
-            "first_speed": _NEVER, "k_rel": _NEVER, "charged": 0, "r0": ring["r"][s0], "beta0": ring["beta"][s0],
-            "alpha0": ring["alpha"][s0], "tcpa0": ring["tcpa"][s0], "dcpa0": ring["dcpa"][s0],
-        }  # fmt: skip
-        for name, value in put.items():
-            arr = getattr(self, name)
-            np.copyto(arr, np.broadcast_to(value, arr.shape).astype(arr.dtype, copy=False), where=new)
-        for j in range(k0, self.t):
-            self._accumulate(new, j)
-
-    def _accumulate(self, m: np.ndarray, j: int) -> None:
-        """Fold step ``j`` into the running encounters ``m``."""
-        if not m.any():
-            return
-        cfg, R = self.config, self._ring
-        c, p = j % R, (j - 1) % R
-        ring = self.pair
-        r = ring["r"][c]
-        closer = m & (r < self.min_r)
-        self.min_r = np.where(closer, r, self.min_r)
-        self.k_cpa = np.where(closer, j, self.k_cpa)
-        self.beta_cpa = np.where(closer, ring["beta"][c], self.beta_cpa)
-        turn = wrap180(self.own["heading"][c][..., None] - self.psi_ref)
-        e0, e1 = ring["cross"][p], ring["cross"][c]
-        crossing = (e0 * e1 < 0) | ((e0 != 0) & (e1 == 0))
-        _first(self.first_cross, m & (j > self.k0) & crossing & ring["ahead"][c], j)
-        checked = m & (j >= self.k0 + cfg.check_delay)
-        _first(self.first_port, checked & (turn < -cfg.max_port_turn), j)
-        _first(self.first_stbd, m & (turn >= cfg.min_starboard_turn), j)
-        _first(self.first_course, checked & (np.abs(turn) > cfg.course_tolerance), j)
-        _first(self.first_speed, m & (np.abs(self.own["speed"][c][..., None] - self.speed0) > cfg.speed_tolerance), j)
-        release = m & (ring["tcpa"][c] <= cfg.release_tcpa) & (ring["dcpa"][c] < cfg.release_dcpa)
-        self.k_rel = np.where(release, np.minimum(self.k_rel, j), self.k_rel)
-
-    def _release_by_duty(self, t: int) -> None:
-        """Release the stand-on encounters at the first step of their window in a duty window of the own ship
-        (the steps whose duty may have changed at this update: the last ``risk_steps``)."""
-        stand = self.active & _STAND_ON[self.role]
-        if not stand.any():
-            return
-        last = np.where(self.closing, self.k_end, t)
-        for j in range(max(t - self.config.risk_steps + 1, 0), t + 1):
-            hit = stand & self.duty[j % self._ring][..., None] & (self.k0 <= j) & (j <= last)
-            self.k_rel = np.where(hit, np.minimum(self.k_rel, j), self.k_rel)
-
-    def _pending_duty_onset(self, leaving: np.ndarray | None) -> np.ndarray:
-        """``(E, J)`` the earliest step at which a duty encounter of each own ship may still turn out to have
-        started (a run of risk, shorter than ``risk_steps``, with a third ship that A must keep clear of at the
-        run's first step); ``_NEVER`` where none."""
-        L, R = self.config.risk_steps, self._ring
-        run = self.run
-        maybe = ~self.active & (run >= 1) & (run < L)
-        if leaving is not None:
-            J = self.shape[1]
-            maybe &= ~(leaving[:, :J, None] | leaving[:, None, :])
-        if not maybe.any():
-            return np.full(self.shape[:2], _NEVER)
-        start = self.t - run + 1
-        role = np.take_along_axis(self.pair["role"], (start % R)[None], axis=0)[0]
-        return np.where(maybe & _DUTY[role], start, _NEVER).min(axis=-1)
-
-    def _release_known(self, step: np.ndarray, t: int, pending_onset: np.ndarray) -> np.ndarray:
-        """Whether no duty window can still be found to cover ``step`` (an (E, J, N) array of steps)."""
-        return (t >= step + self.config.risk_steps - 1) | (pending_onset[..., None] > step)
-
-    def _violations(self, t: int, pending_onset: np.ndarray) -> np.ndarray:
-        """``(E, J, N)`` bit masks of the violations certain at this step (SPEC §10's table)."""
-        cfg, a = self.config, self.active
-        k_cpa = self.k_cpa
-        bits = np.where(self.min_r <= cfg.collision_distance, COLLISION, 0)
-        bits |= np.where(self.min_r < cfg.safe_distance, TOO_CLOSE, 0)
-        bits |= np.where(self.first_cross <= k_cpa, CROSSED_AHEAD, 0)
-        bits |= np.where(self.first_port <= k_cpa, TURNED_TO_PORT, 0)
-        for name, bit in (("first_course", COURSE_CHANGED), ("first_speed", SPEED_CHANGED)):
-            step = getattr(self, name)
-            hit = (step <= k_cpa) & (step < self.k_rel) & self._release_known(step, t, pending_onset)
-            bits |= np.where(hit, bit, 0)
-        final = self.closing
-        bits |= np.where(final & (self.beta_cpa > 0), STARBOARD_TO_STARBOARD, 0)
-        bits |= np.where(final & (self.first_stbd > k_cpa), NO_STARBOARD_TURN, 0)
-        return np.where(a, bits & _APPLIES[self.role], 0).astype(np.int16)
-
-    def _waiting(self, t: int, pending_onset: np.ndarray) -> np.ndarray:
-        """Closed stand-on encounters whose course or speed change may still be excused by a release."""
-        wait = np.zeros(self.shape, dtype=bool)
-        for name in ("first_course", "first_speed"):
-            step = getattr(self, name)
-            wait |= (step <= self.k_cpa) & (step < self.k_rel) & ~self._release_known(step, t, pending_onset)
-        return wait & _STAND_ON[self.role]
+        leaving = np.zeros((E, N), bool) if leaving is None else np.asarray(leaving, dtype=bool)
+        _judge_step(self.t, self._ring, _constants(self.config), leaving, ring["r"], ring["beta"], ring["alpha"],
+                    ring["tcpa"], ring["dcpa"], ring["cross"], ring["ahead"], ring["role"], ring["contig"],
+                    own["heading"], own["speed"], own["own_ok"], self.duty, self.run, self.active, self.closing,
+                    self.role, self.k0, self.k_end, self.psi_ref, self.speed0, self.min_r, self.k_cpa,
+                    self.beta_cpa, self.first_cross, self.first_port, self.first_stbd, self.first_course,
+                    self.first_speed, self.k_rel, self.charged, self.r0, self.beta0, self.alpha0, self.tcpa0,
+                    self.dcpa0, charged, done)  # fmt: skip
+        return StepVerdicts(charged=charged, closed=self._closed(done))
 
     def _closed(self, done: np.ndarray) -> JudgedEncounters:
         e, j, n = np.nonzero(done)
@@ -513,9 +374,288 @@ def _ring_kind(name: str) -> type:
     return {"ahead": bool, "contig": bool, "role": np.int8}.get(name, np.float64)
 
 
-def _first(arr: np.ndarray, hit: np.ndarray, j: int) -> None:
-    """Record step ``j`` in ``arr`` where ``hit`` and no earlier step is recorded."""
-    np.copyto(arr, j, where=hit & (arr == _NEVER))
+_CONSTANTS = ("encounter_range", "risk_tcpa", "risk_dcpa", "risk_steps", "head_on_sector", "abaft_beam",
+              "collision_distance", "safe_distance", "course_lead", "check_delay", "min_starboard_turn",
+              "max_port_turn", "course_tolerance", "speed_tolerance", "release_tcpa", "release_dcpa")  # fmt: skip
+(_RANGE, _RISK_TCPA, _RISK_DCPA, _RISK_STEPS, _SECTOR, _ABAFT, _COLLISION_D, _SAFE_D, _LEAD, _DELAY, _MIN_STBD,
+ _MAX_PORT, _COURSE_TOL, _SPEED_TOL, _RELEASE_TCPA, _RELEASE_DCPA) = range(len(_CONSTANTS))  # fmt: skip
+
+
+def _constants(cfg: JudgeConfig) -> np.ndarray:
+    """The numbers of a :class:`JudgeConfig` as float64, in :data:`_CONSTANTS` order (the kernels' ``p``)."""
+    return np.array([float(getattr(cfg, name)) for name in _CONSTANTS])
+
+
+@kernel
+def _write_step(t, R, advance, state, present, fresh, has_fresh, bearing, jump, p, prev_xy, prev_present, broke, run,
+                ring_r, ring_beta, ring_alpha, ring_tcpa, ring_dcpa, ring_cross, ring_ahead, ring_role, ring_contig,
+                own_heading, own_speed, own_ok):  # fmt: skip
+    """Step ``t``'s geometry of every (own, other) pair into ring slot ``t % R``, the tracks' breaks and the runs
+    of consecutive steps of risk. A track breaks where the ship was absent at the step before or jumped farther
+    than ``jump``, and where ``fresh`` (a new start); ``advance`` False: a restart of the current step, whose
+    runs start anew only for the fresh ships."""
+    E, N = present.shape
+    J = run.shape[1]
+    slot = t % R
+    for e in range(E):
+        for n in range(N):
+            if advance:
+                step = math.hypot(state[e, n, 0] - prev_xy[e, n, 0], state[e, n, 1] - prev_xy[e, n, 1])
+                broke[e, n] = not prev_present[e, n] or step > jump
+            if has_fresh and fresh[e, n]:
+                broke[e, n] = True
+        for j in range(J):
+            own_heading[slot, e, j], own_speed[slot, e, j] = state[e, j, 2], state[e, j, 3]
+            own_ok[slot, e, j] = present[e, j] and not broke[e, j]
+            for n in range(N):
+                r, tcpa, dcpa, beta, alpha, cross, ahead = pair_step(
+                    state[e, n, 0] - state[e, j, 0], state[e, n, 1] - state[e, j, 1], state[e, j, 2], state[e, j, 3],
+                    state[e, n, 2], state[e, n, 3], bearing[e, j, n])  # fmt: skip
+                valid = present[e, j] and present[e, n] and n != j
+                contig = valid and not broke[e, j] and not broke[e, n]
+                risk = valid and is_at_risk(r, tcpa, dcpa, p[_RANGE], p[_RISK_TCPA], p[_RISK_DCPA])
+                if advance:
+                    steps = run[e, j, n] + 1 if contig else 1
+                else:
+                    steps = 1 if has_fresh and (fresh[e, j] or fresh[e, n]) else run[e, j, n]
+                run[e, j, n] = steps if risk else 0
+                ring_r[slot, e, j, n], ring_tcpa[slot, e, j, n], ring_dcpa[slot, e, j, n] = r, tcpa, dcpa
+                ring_beta[slot, e, j, n], ring_alpha[slot, e, j, n] = beta, alpha
+                ring_cross[slot, e, j, n], ring_ahead[slot, e, j, n] = cross, ahead
+                ring_role[slot, e, j, n] = role_of(beta, alpha, p[_SECTOR], p[_ABAFT])
+                ring_contig[slot, e, j, n] = contig
+    for e in range(E):
+        for n in range(N):
+            prev_xy[e, n, 0], prev_xy[e, n, 1] = state[e, n, 0], state[e, n, 1]
+            prev_present[e, n] = present[e, n]
+
+
+@kernel
+def _judge_step(t, R, p, leaving, ring_r, ring_beta, ring_alpha, ring_tcpa, ring_dcpa, ring_cross, ring_ahead,
+                ring_role, ring_contig, own_heading, own_speed, own_ok, duty, run, active, closing, role, k0, k_end,
+                psi_ref, speed0, min_r, k_cpa, beta_cpa, first_cross, first_port, first_stbd, first_course,
+                first_speed, k_rel, charged_so_far, r0, beta0, alpha0, tcpa0, dcpa0, charged, done):  # fmt: skip
+    """Judge step ``t`` of every running encounter (the module docstring's rules), in place: windows that no
+    longer reach this step close at the step before; the pairs with ``risk_steps`` steps of risk open their
+    encounter at its first (its steps since replayed); every open window takes this step; the duty windows of
+    each own ship are noted; windows of ships ``leaving`` close here; stand-on ships are released by a duty.
+    Writes the violations that became certain (``charged``, bit masks) and the encounters whose judgement is
+    done (``done``: closed and no charge left waiting), which leave the running ones."""
+    E, J, N = run.shape
+    L = int(p[_RISK_STEPS])
+    slot = t % R
+    live = np.empty(N, np.bool_)
+    new = np.empty(N, np.bool_)
+    for e in range(E):
+        for j in range(J):
+            opened = False
+            for n in range(N):
+                if active[e, j, n] and not closing[e, j, n]:
+                    if not (ring_contig[slot, e, j, n] and ring_r[slot, e, j, n] <= p[_RANGE]):
+                        closing[e, j, n] = True  # the window ended at the step before
+                        k_end[e, j, n] = t - 1
+                new[n] = not active[e, j, n] and run[e, j, n] >= L
+                if new[n]:  # found risk_steps - 1 steps after its onset: open it there, replay the steps since
+                    opened = True
+                    _open(
+                        e,
+                        j,
+                        n,
+                        t - L + 1,
+                        t,
+                        R,
+                        p,
+                        ring_r,
+                        ring_beta,
+                        ring_alpha,
+                        ring_tcpa,
+                        ring_dcpa,
+                        ring_cross,
+                        ring_ahead,
+                        ring_role,
+                        own_heading,
+                        own_speed,
+                        own_ok,
+                        active,
+                        closing,
+                        role,
+                        k0,
+                        psi_ref,
+                        speed0,
+                        min_r,
+                        k_cpa,
+                        beta_cpa,
+                        first_cross,
+                        first_port,
+                        first_stbd,
+                        first_course,
+                        first_speed,
+                        k_rel,
+                        charged_so_far,
+                        r0,
+                        beta0,
+                        alpha0,
+                        tcpa0,
+                        dcpa0,
+                    )
+                live[n] = active[e, j, n] and not closing[e, j, n]
+                if live[n]:
+                    _accumulate(e, j, n, t, R, p, ring_r, ring_beta, ring_tcpa, ring_dcpa, ring_cross, ring_ahead,
+                                own_heading, own_speed, k0, psi_ref, speed0, min_r, k_cpa, beta_cpa, first_cross,
+                                first_port, first_stbd, first_course, first_speed, k_rel)  # fmt: skip
+            # The steps in a duty window of the own ship (a new window's back to its onset).
+            in_duty, new_duty = False, False
+            for n in range(N):
+                if live[n] and _DUTY[role[e, j, n]]:
+                    in_duty = True
+                    new_duty |= new[n]
+            duty[slot, e, j] = in_duty
+            if opened and new_duty:
+                for s in range(t - L + 1, t):
+                    duty[s % R, e, j] = True
+            for n in range(N):
+                if live[n] and (leaving[e, j] or leaving[e, n]):
+                    closing[e, j, n] = True
+                    k_end[e, j, n] = t
+            # A stand-on ship is released at the first step of its window in a duty window (those of the last
+            # risk_steps steps may have changed at this step).
+            for n in range(N):
+                if active[e, j, n] and _STAND_ON[role[e, j, n]]:
+                    last = k_end[e, j, n] if closing[e, j, n] else t
+                    for s in range(max(t - L + 1, 0), t + 1):
+                        if duty[s % R, e, j] and k0[e, j, n] <= s <= last:
+                            k_rel[e, j, n] = min(k_rel[e, j, n], s)
+            # The earliest step at which a duty encounter may still turn out to have started (a run of risk
+            # shorter than risk_steps with a ship to keep clear of at the run's first step).
+            pending = _NEVER
+            for n in range(N):
+                steps = run[e, j, n]
+                if not active[e, j, n] and 1 <= steps < L and not (leaving[e, j] or leaving[e, n]):
+                    start = t - steps + 1
+                    if _DUTY[ring_role[start % R, e, j, n]]:
+                        pending = min(pending, start)
+            for n in range(N):
+                bits = _violations(
+                    e,
+                    j,
+                    n,
+                    t,
+                    L,
+                    pending,
+                    p,
+                    active,
+                    closing,
+                    role,
+                    min_r,
+                    k_cpa,
+                    beta_cpa,
+                    first_cross,
+                    first_port,
+                    first_stbd,
+                    first_course,
+                    first_speed,
+                    k_rel,
+                )
+                charged[e, j, n] = bits & ~charged_so_far[e, j, n]
+                charged_so_far[e, j, n] |= bits
+                waiting = False
+                if _STAND_ON[role[e, j, n]]:
+                    for step in (first_course[e, j, n], first_speed[e, j, n]):
+                        waiting |= (step <= k_cpa[e, j, n] and step < k_rel[e, j, n]
+                                    and not _release_known(step, t, L, pending))  # fmt: skip
+                done[e, j, n] = closing[e, j, n] and not waiting
+                if done[e, j, n]:
+                    active[e, j, n] = False
+                    closing[e, j, n] = False
+
+
+@kernel
+def _open(e, j, n, start, t, R, p, ring_r, ring_beta, ring_alpha, ring_tcpa, ring_dcpa, ring_cross, ring_ahead,
+          ring_role, own_heading, own_speed, own_ok, active, closing, role, k0, psi_ref, speed0, min_r, k_cpa,
+          beta_cpa, first_cross, first_port, first_stbd, first_course, first_speed, k_rel, charged_so_far, r0, beta0,
+          alpha0, tcpa0, dcpa0):  # fmt: skip
+    """Start the encounter of pair (e, j, n) at step ``start`` and replay the steps from there to the one before
+    ``t``. The own ship's course at onset is where it steadies if it centres its helm."""
+    s0, before = start % R, (start - 1) % R
+    heading = own_heading[s0, e, j]
+    rate = wrap180_scalar(heading - own_heading[before, e, j]) if own_ok[s0, e, j] else 0.0
+    active[e, j, n], closing[e, j, n] = True, False
+    role[e, j, n], k0[e, j, n] = ring_role[s0, e, j, n], start
+    psi_ref[e, j, n], speed0[e, j, n] = heading + p[_LEAD] * rate, own_speed[s0, e, j]
+    min_r[e, j, n], k_cpa[e, j, n], beta_cpa[e, j, n] = np.inf, start, 0.0
+    first_cross[e, j, n] = first_port[e, j, n] = first_stbd[e, j, n] = _NEVER
+    first_course[e, j, n] = first_speed[e, j, n] = k_rel[e, j, n] = _NEVER
+    charged_so_far[e, j, n] = 0
+    r0[e, j, n], beta0[e, j, n], alpha0[e, j, n] = ring_r[s0, e, j, n], ring_beta[s0, e, j, n], ring_alpha[s0, e, j, n]
+    tcpa0[e, j, n], dcpa0[e, j, n] = ring_tcpa[s0, e, j, n], ring_dcpa[s0, e, j, n]
+    for s in range(start, t):
+        _accumulate(e, j, n, s, R, p, ring_r, ring_beta, ring_tcpa, ring_dcpa, ring_cross, ring_ahead, own_heading,
+                    own_speed, k0, psi_ref, speed0, min_r, k_cpa, beta_cpa, first_cross, first_port, first_stbd,
+                    first_course, first_speed, k_rel)  # fmt: skip
+
+
+@kernel
+def _accumulate(e, j, n, s, R, p, ring_r, ring_beta, ring_tcpa, ring_dcpa, ring_cross, ring_ahead, own_heading,
+                own_speed, k0, psi_ref, speed0, min_r, k_cpa, beta_cpa, first_cross, first_port, first_stbd,
+                first_course, first_speed, k_rel):  # fmt: skip
+    """Fold step ``s`` into the running encounter of pair (e, j, n): the CPA so far, the first step of each
+    one-step violation, the release by the give-way ship's failure."""
+    c, b = s % R, (s - 1) % R
+    r = ring_r[c, e, j, n]
+    if r < min_r[e, j, n]:
+        min_r[e, j, n], k_cpa[e, j, n], beta_cpa[e, j, n] = r, s, ring_beta[c, e, j, n]
+    turn = wrap180_scalar(own_heading[c, e, j] - psi_ref[e, j, n])
+    e0, e1 = ring_cross[b, e, j, n], ring_cross[c, e, j, n]
+    crossing = e0 * e1 < 0 or (e0 != 0 and e1 == 0)
+    if s > k0[e, j, n] and crossing and ring_ahead[c, e, j, n] and first_cross[e, j, n] == _NEVER:
+        first_cross[e, j, n] = s
+    checked = s >= k0[e, j, n] + p[_DELAY]
+    if checked and turn < -p[_MAX_PORT] and first_port[e, j, n] == _NEVER:
+        first_port[e, j, n] = s
+    if turn >= p[_MIN_STBD] and first_stbd[e, j, n] == _NEVER:
+        first_stbd[e, j, n] = s
+    if checked and abs(turn) > p[_COURSE_TOL] and first_course[e, j, n] == _NEVER:
+        first_course[e, j, n] = s
+    if abs(own_speed[c, e, j] - speed0[e, j, n]) > p[_SPEED_TOL] and first_speed[e, j, n] == _NEVER:
+        first_speed[e, j, n] = s
+    if ring_tcpa[c, e, j, n] <= p[_RELEASE_TCPA] and ring_dcpa[c, e, j, n] < p[_RELEASE_DCPA]:
+        k_rel[e, j, n] = min(k_rel[e, j, n], s)
+
+
+@kernel
+def _release_known(step, t, L, pending):
+    """Whether no duty window can still be found to cover ``step``."""
+    return t >= step + L - 1 or pending > step
+
+
+@kernel
+def _violations(e, j, n, t, L, pending, p, active, closing, role, min_r, k_cpa, beta_cpa, first_cross, first_port,
+                first_stbd, first_course, first_speed, k_rel):  # fmt: skip
+    """The bit mask of the violations of pair (e, j, n) certain at step ``t`` (SPEC §10's table), 0 when it has
+    no encounter running."""
+    if not active[e, j, n]:
+        return 0
+    cpa = k_cpa[e, j, n]
+    bits = 0
+    if min_r[e, j, n] <= p[_COLLISION_D]:
+        bits |= COLLISION
+    if min_r[e, j, n] < p[_SAFE_D]:
+        bits |= TOO_CLOSE
+    if first_cross[e, j, n] <= cpa:
+        bits |= CROSSED_AHEAD
+    if first_port[e, j, n] <= cpa:
+        bits |= TURNED_TO_PORT
+    step = first_course[e, j, n]
+    if step <= cpa and step < k_rel[e, j, n] and _release_known(step, t, L, pending):
+        bits |= COURSE_CHANGED
+    step = first_speed[e, j, n]
+    if step <= cpa and step < k_rel[e, j, n] and _release_known(step, t, L, pending):
+        bits |= SPEED_CHANGED
+    if closing[e, j, n] and beta_cpa[e, j, n] > 0:
+        bits |= STARBOARD_TO_STARBOARD
+    if closing[e, j, n] and first_stbd[e, j, n] > cpa:
+        bits |= NO_STARBOARD_TURN
+    return bits & _APPLIES[role[e, j, n]]
 
 
 def role_codes(beta: np.ndarray, alpha: np.ndarray, cfg: JudgeConfig) -> np.ndarray:
@@ -628,7 +768,8 @@ def pair_step(dx, dy, own_heading, own_speed, other_heading, other_speed, bearin
 def _pair_steps(dx, dy, own_heading, own_speed, other_heading, other_speed, bearing, out, ahead):
     for k in range(dx.size):
         (out[0, k], out[1, k], out[2, k], out[3, k], out[4, k], out[5, k], ahead[k]) = pair_step(
-            dx[k], dy[k], own_heading[k], own_speed[k], other_heading[k], other_speed[k], bearing[k])
+            dx[k], dy[k], own_heading[k], own_speed[k], other_heading[k], other_speed[k], bearing[k]
+        )
 
 
 def _floats(*arrays) -> list[np.ndarray]:
