@@ -24,6 +24,12 @@ Figures:
   the CPU, continuous random actions for every agent (drawn before the timed loop), no resets (VMAS does not
   reset by itself and random agents rarely finish); agent-steps/s = 1024 · 4 · iterations / elapsed.
 
+``python -m marine_pz.bench --profile [--seconds S]`` prints instead where the time of a step goes: the default
+and the 8-agent ParallelEnv under the loop above (the world's step, its observation, the infos, the resets, the
+PettingZoo dicts and checks, the loop's own random actions), and a single-learner PPO iteration of the ``fast``
+preset (the world, the policy's forward passes, the frame stack, the returns, the update), each part timed
+around its call (:func:`profile_split`).
+
 The run is single-threaded: ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS`` and ``OPENBLAS_NUM_THREADS`` are set to 1
 (unless already set) before numpy and torch are loaded, and ``torch.set_num_threads(1)`` is called. A peer
 that is not installed is reported as ``null``, with a note naming the extra that installs it
@@ -54,7 +60,7 @@ from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-__all__ = ["FIGURES", "Figure", "build_figure", "machine_info", "main", "run_figures", "time_steps"]
+__all__ = ["FIGURES", "Figure", "build_figure", "machine_info", "main", "profile_split", "run_figures", "time_steps"]
 
 Stepper = Callable[[], int]
 """One timed iteration; returns how many (agent-)steps it made."""
@@ -291,6 +297,162 @@ def run_figures(figures: Sequence[Figure], seconds: float, rounds: int = 3, seed
     return best
 
 
+class _Timers:
+    """Wall-clock time spent inside chosen methods, by label: each method is wrapped while the block runs."""
+
+    def __init__(self, targets: dict[str, tuple[Any, str]]) -> None:
+        self.targets, self.spent = targets, dict.fromkeys(targets, 0.0)
+        self._saved: list[tuple[Any, str, Any]] = []
+
+    def __enter__(self) -> _Timers:
+        for label, (owner, name) in self.targets.items():
+            original = getattr(owner, name)
+            self._saved.append((owner, name, original))
+            setattr(owner, name, self._timed(label, original))
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for owner, name, original in reversed(self._saved):
+            setattr(owner, name, original)
+
+    def _timed(self, label: str, func: Callable) -> Callable:
+        spent = self.spent
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return func(*args, **kwargs)
+            finally:
+                spent[label] += time.perf_counter() - start
+
+        return timed
+
+
+def profile_split(seconds: float = 3.0, seed: int = 0) -> dict[str, dict[str, float]]:
+    """Where the time of a ParallelEnv step and of a PPO iteration goes, in per cent of the whole.
+
+    Returns:
+        ``{setup: {part: per cent}}`` plus each setup's ``"total_us"`` per step (or per iteration); printed too.
+    """
+    import marine_pz
+    from marine_pz.core.world import World
+    from marine_pz.envs.parallel import MarineParallelEnv
+
+    out: dict[str, dict[str, float]] = {}
+    for name, kwargs in (("default ParallelEnv", {}), ("8-agent ParallelEnv", {"n_agents": 8, "n_movers": 0,
+                                                                                "n_static": 3})):  # fmt: skip
+        env = marine_pz.parallel_env(**kwargs)
+        step = _parallel_stepper(env, seed)
+        time_steps(step, min(0.5, seconds / 4))  # warm-up (and the kernels' first load)
+        targets = {
+            "world step (dynamics, outcomes)": (World, "step"),
+            "world observe (grids, classes)": (World, "observe"),
+            "infos": (MarineParallelEnv, "_infos"),
+            "reset": (MarineParallelEnv, "reset"),
+            "ParallelEnv.step": (MarineParallelEnv, "step"),
+        }
+        with _Timers(targets) as timers:
+            start, steps = time.perf_counter(), 0
+            while time.perf_counter() - start < seconds:
+                step()
+                steps += 1
+            total = time.perf_counter() - start
+        spent = timers.spent
+        parts = {k: spent[k] for k in ("world step (dynamics, outcomes)", "world observe (grids, classes)", "infos")}
+        parts["PettingZoo dicts and checks"] = spent["ParallelEnv.step"] - sum(parts.values())
+        parts["reset (world, dicts, infos)"] = spent["reset"]
+        parts["the loop (random actions)"] = total - spent["ParallelEnv.step"] - spent["reset"]
+        out[name] = {k: 100.0 * v / total for k, v in parts.items()} | {"total_us": 1e6 * total / steps}
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        print('PPO iteration: torch not installed (pip install "marine_pz[train]")', flush=True)
+    else:
+        out["single-learner PPO iteration (fast preset)"] = _profile_ppo(seconds, seed)
+    for name, parts in out.items():
+        total = parts.pop("total_us")
+        unit = "iteration" if "PPO" in name else "step"
+        print(f"{name}: {total:,.0f} µs per {unit}", flush=True)
+        for part, share in parts.items():
+            print(f"  {share:5.1f} %  {part}", flush=True)
+        parts["total_us"] = total
+    return out
+
+
+def _profile_ppo(seconds: float, seed: int) -> dict[str, float]:
+    """The split of single-learner PPO iterations of the ``fast`` preset (256 environments × 32 steps)."""
+    import dataclasses
+
+    from marine_pz.core.frame_stack import FrameStack
+    from marine_pz.core.world import World
+    from marine_pz.rl import ppo
+
+    learner = ppo.PPO(dataclasses.replace(ppo.PRESETS["fast"], seed=seed))
+    learner.iteration()  # warm-up
+    model = type(learner.model)
+    # The forward passes are counted inside collect only (the update's are the update's).
+    targets = {
+        "world step (dynamics, outcomes, resets)": (World, "step"),
+        "world observe (grids, classes)": (World, "observe"),
+        "forward passes": (model, "forward_pass"),
+        "action sampling": (ppo, "sample_actions"),
+        "frame stack": (FrameStack, "push"),
+        "collect": (ppo.PPO, "collect"),
+        "returns (GAE)": (ppo.PPO, "advantages"),
+        "update (epochs of minibatches)": (ppo.PPO, "update"),
+    }
+    collecting = [False]
+
+    def counting(method):
+        def forward(self, x):
+            if not collecting[0]:
+                return method(self, x)
+            start = time.perf_counter()
+            try:
+                return method(self, x)
+            finally:
+                forwards[0] += time.perf_counter() - start
+
+        return forward
+
+    forwards = [0.0]
+    del targets["forward passes"]
+    saved = {name: getattr(model, name) for name in ("logits", "value")}
+    original_collect = ppo.PPO.collect
+
+    def collect(self):
+        collecting[0] = True
+        try:
+            return original_collect(self)
+        finally:
+            collecting[0] = False
+
+    for name, method in saved.items():
+        setattr(model, name, counting(method))
+    ppo.PPO.collect = collect
+    try:
+        with _Timers(targets) as timers:
+            start, iterations = time.perf_counter(), 0
+            while time.perf_counter() - start < seconds or not iterations:
+                learner.iteration()
+                iterations += 1
+            total = time.perf_counter() - start
+    finally:
+        for name, method in saved.items():
+            setattr(model, name, method)
+        ppo.PPO.collect = original_collect
+    spent = timers.spent
+    parts = {k: spent[k] for k in ("world step (dynamics, outcomes, resets)", "world observe (grids, classes)")}
+    parts["policy and value forward passes"] = forwards[0]
+    parts["action sampling"] = spent["action sampling"]
+    parts["frame stack"] = spent["frame stack"]
+    parts["collect: the rest (tensors, storage)"] = spent["collect"] - sum(parts.values())
+    parts["returns (GAE)"] = spent["returns (GAE)"]  # called by the update
+    parts["update (epochs of minibatches)"] = spent["update (epochs of minibatches)"] - spent["returns (GAE)"]
+    parts["the rest (statistics)"] = total - spent["collect"] - spent["update (epochs of minibatches)"]
+    return {k: 100.0 * v / total for k, v in parts.items()} | {"total_us": 1e6 * total / iterations}
+
+
 def machine_info() -> dict[str, Any]:
     """The machine and the software versions the figures were measured on."""
     info: dict[str, Any] = {
@@ -331,6 +493,9 @@ def _parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--rounds", type=int, default=3, help="interleaved rounds per figure; the best is reported (default 3)"
     )
+    parser.add_argument(
+        "--profile", action="store_true", help="print where the time of a ParallelEnv step and a PPO iteration goes"
+    )
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         parser.error(f"--seconds must be positive, got {args.seconds}")
@@ -357,6 +522,8 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
         f"one thread (OMP_NUM_THREADS={machine['threads']['OMP_NUM_THREADS']})",
         flush=True,
     )
+    if args.profile:
+        return {"profile": profile_split(args.seconds, args.seed), "machine": machine}
     selected = [f for f in FIGURES if args.only is None or f.name in args.only]
     results: dict[str, Any] = dict(run_figures(selected, args.seconds, args.rounds, args.seed))
     results["machine"] = machine
