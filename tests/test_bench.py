@@ -94,3 +94,19 @@ def test_incompatible_peer_is_an_error_naming_it() -> None:
     assert proc.returncode != 0
     assert "mpe2 is installed but cannot be used" in proc.stderr
     assert "simple_spread_v3" in proc.stderr
+
+
+def test_profile_splits_each_setup_into_parts_that_sum_to_the_whole() -> None:
+    from marine_pz.bench import profile_split
+
+    split = profile_split(seconds=0.3)
+    assert set(split) == {"default ParallelEnv", "8-agent ParallelEnv", "single-learner PPO iteration (fast preset)"}
+    for name, parts in split.items():
+        total = parts.pop("total_us")
+        assert total > 0, name
+        assert sum(parts.values()) == pytest.approx(100.0, abs=1e-6), name
+        # every part but the remainders is a time measured around a call: never negative
+        assert all(share >= 0 for part, share in parts.items() if "rest" not in part and "dicts" not in part), parts
+    world = split["default ParallelEnv"]
+    assert world["world step (dynamics, outcomes)"] > 0 and world["world observe (grids, classes)"] > 0
+    assert split["single-learner PPO iteration (fast preset)"]["update (epochs of minibatches)"] > 0
