@@ -50,6 +50,7 @@ for _var in _THREAD_VARS:
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import importlib.metadata  # noqa: E402
 import itertools  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
@@ -453,6 +454,14 @@ def _profile_ppo(seconds: float, seed: int) -> dict[str, float]:
     return {k: 100.0 * v / total for k, v in parts.items()} | {"total_us": 1e6 * total / iterations}
 
 
+def _version(package: str) -> str | None:
+    """The installed version of ``package``, None if it is not installed."""
+    try:
+        return importlib.metadata.version(package)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
 def machine_info() -> dict[str, Any]:
     """The machine and the software versions the figures were measured on."""
     info: dict[str, Any] = {
@@ -461,6 +470,7 @@ def machine_info() -> dict[str, Any]:
         "cpu_count": os.cpu_count(),
         "python": platform.python_version(),
         "numpy": np.__version__,
+        "numba": _version("numba"),
         "threads": {var: os.environ.get(var) for var in _THREAD_VARS},
     }
     try:
@@ -518,7 +528,7 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     machine = machine_info()
     print(
         f"machine: {machine['processor']}, {machine['cpu_count']} CPUs, {machine['platform']}; "
-        f"python {machine['python']}, numpy {machine['numpy']}, torch {machine['torch']}; "
+        f"python {machine['python']}, numpy {machine['numpy']}, numba {machine['numba']}, torch {machine['torch']}; "
         f"one thread (OMP_NUM_THREADS={machine['threads']['OMP_NUM_THREADS']})",
         flush=True,
     )
