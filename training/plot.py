@@ -467,10 +467,9 @@ def play_scenario(args: argparse.Namespace, name: str, source: Any, controller: 
         if driver is None:
             raise SystemExit(f"scenario {name} has policy movers: pass --mover-policy (or --checkpoint)")
         movers = PolicyMovers(driver)
-    mover_config = movers.view(config) if movers is not None else None
-    world = World(config, 1, rng=np.random.default_rng([args.seed, 1]), scenario=scenario, mover_config=mover_config)
+    world = World(config, 1, rng=np.random.default_rng([args.seed, 1]), scenario=scenario, traffic=movers)
     world.reset()
-    return world, run_episodes(config, controller, record=True, world=world, movers=movers)
+    return world, run_episodes(config, controller, record=True, world=world)
 
 
 def cmd_scenarios(args: argparse.Namespace) -> list[Path]:

@@ -5,8 +5,9 @@ Ships come in three roles. The ``A`` agents and ``M`` movers are the *moving shi
 are steered by actions; movers are ``random`` (paper: a new rudder angle with probability 0.05 per step),
 ``constant`` (their rudder never changes) or ``policy`` (steered by actions given to :meth:`World.step`).
 
-A ``policy`` mover is traffic driven by a trained policy (:class:`marine_pz.rl.PolicyMovers`): it has a goal
-of its own and sees its own collision grid (:meth:`World.observe_movers`), but its episode never ends. When
+A ``policy`` mover is traffic driven by a trained policy (:mod:`marine_pz.core.traffic`, which
+:class:`marine_pz.rl.PolicyMovers` implements): it has a goal of its own and sees its own collision grid
+(:meth:`World.observe_movers`), but its episode never ends. When
 it reaches its goal it is given a new one, drawn like a spawn point; like every mover it wraps at the edges
 and is not stopped by collisions (only the agents' outcomes are judged).
 
@@ -30,6 +31,7 @@ from marine_pz.core.grid import GridLayout, grid_kernel, tally
 from marine_pz.core.jit import DEG, kernel
 from marine_pz.core.judge import JudgeTracker, at_risk, closing_quantities, judge_constants, pair_geometry, rules_class
 from marine_pz.core.scenario import Scenario
+from marine_pz.core.traffic import Traffic
 
 __all__ = ["AUTO_RESET_MODES", "OUTCOME_NAMES", "StepResult", "World"]
 
@@ -78,7 +80,11 @@ class World:
             respawned at once with a new start and goal; random worlds only).
         mover_config: the config whose grid and COLREG sections the ``policy`` movers see
             (:meth:`observe_movers`): traffic steered by a policy trained on another grid or COLREG encoding
-            than the agents' (``marine_pz.rl.PolicyMovers.view`` builds it); None: ``config``.
+            than the agents' (``marine_pz.rl.PolicyMovers.view`` builds it); None: ``traffic``'s view of
+            ``config``, or ``config``.
+        traffic: what steers the ``policy`` movers (:class:`marine_pz.core.traffic.Traffic`, e.g.
+            ``marine_pz.rl.PolicyMovers``): the world asks it for their actions at every :meth:`step` and resets
+            it when every environment starts anew. None: :meth:`step` takes them as ``mover_actions``.
     """
 
     def __init__(
@@ -90,6 +96,7 @@ class World:
         scenario: Scenario | None = None,
         auto_reset: str | None = None,
         mover_config: EnvConfig | None = None,
+        traffic: Traffic | None = None,
     ) -> None:
         if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
             raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
@@ -109,6 +116,11 @@ class World:
         self.scenario = scenario
         self.auto_reset = auto_reset
         self.layout = GridLayout.from_config(config)
+        if traffic is not None and not isinstance(traffic, Traffic):
+            raise TypeError(f"traffic must be a marine_pz.core.traffic.Traffic, got {type(traffic).__name__}")
+        self.traffic = traffic
+        if mover_config is None and traffic is not None:
+            mover_config = traffic.view(config)
         self.mover_config = config if mover_config is None else mover_config
         self.mover_layout = self.layout if mover_config is None else GridLayout.from_config(mover_config)
         w = config.world
@@ -116,6 +128,8 @@ class World:
         behaviors = scenario.mover_behavior if scenario is not None else (w.mover_behavior,) * M
         self.mover_behavior = np.array([MOVER_BEHAVIORS.index(b) for b in behaviors], dtype=np.int8)  # (M,)
         self.n_policy_movers = int(np.sum(self.mover_behavior == _POLICY))
+        if traffic is not None and not self.n_policy_movers:
+            raise ValueError("traffic was given, but this world has no 'policy' movers")
         self.agent_names = tuple(f"ship_{i}" for i in range(A))
         self.mover_names = tuple(f"mover_{j}" for j in range(M))
 
@@ -235,6 +249,8 @@ class World:
             fresh = np.zeros(self._moving.shape, dtype=bool)
             fresh[idx] = True
             self.judge.restart(self._ship_states(), fresh, fresh)
+        if self.traffic is not None and env_mask is None:  # (a restart of some environments: the traffic sees
+            self.traffic.reset(self)  # their episode counters change)
 
     def _place_scenario(self, idx: np.ndarray) -> None:
         sc = self.scenario
@@ -423,13 +439,19 @@ class World:
 
         Args:
             actions: ``(E, A)`` integer actions in [0, 5); entries of finished agents are ignored.
-            mover_actions: ``(E, P)`` actions of the P ``policy`` movers, in mover order; required iff P > 0.
+            mover_actions: ``(E, P)`` actions of the P ``policy`` movers, in mover order; required iff P > 0 and
+                the world has no ``traffic`` (which gives them otherwise).
 
         Returns:
             The :class:`StepResult` of this step. With ``auto_reset`` on, finished environments (or ships)
             have already started anew when this returns.
         """
-        return self._advance(_check_actions(actions, (self.n_envs, self.n_agents), "actions"), mover_actions)
+        actions = _check_actions(actions, (self.n_envs, self.n_agents), "actions")
+        if self.traffic is not None:
+            if mover_actions is not None:
+                raise ValueError("this world's traffic steers its policy movers: pass no mover_actions")
+            mover_actions = self.traffic(self)
+        return self._advance(actions, mover_actions)
 
     def _advance(self, actions: np.ndarray, mover_actions: np.ndarray | None) -> StepResult:
         """:meth:`step` with ``actions`` already checked: an ``(E, A)`` integer array in [0, 5)."""

@@ -14,6 +14,7 @@ from marine_pz.core.colregs import CLASS_NAMES
 from marine_pz.core.config import EnvConfig
 from marine_pz.core.judge import violation_names
 from marine_pz.core.scenario import Scenario, load_scenario
+from marine_pz.core.traffic import load_traffic
 from marine_pz.core.world import OUTCOME_NAMES, World
 
 __all__ = ["MarineParallelEnv", "make_world_config"]
@@ -210,19 +211,15 @@ class MarineParallelEnv(ParallelEnv):
         self.config, self.scenario = make_world_config(scenario, config, config_fields)
         self.render_mode = render_mode
         self._rng = np.random.default_rng()
-        self._movers = None
-        if mover_policy is not None:
-            from marine_pz.rl.policy import PolicyMovers  # torch, only for policy-driven traffic
-
-            self._movers = PolicyMovers(mover_policy)
-        mover_config = self._movers.view(self.config) if self._movers is not None else None
-        self.world = World(self.config, 1, rng=self._rng, scenario=self.scenario, mover_config=mover_config)
-        if self.world.n_policy_movers and mover_policy is None:
-            raise ValueError(
-                f"this world has {self.world.n_policy_movers} 'policy' mover(s): pass mover_policy=PATH (a checkpoint)"
-            )
-        if mover_policy is not None and not self.world.n_policy_movers:
+        behaviors = self.scenario.mover_behavior if self.scenario is not None else (
+            (self.config.world.mover_behavior,) * self.config.world.n_movers)  # fmt: skip
+        n_policy = sum(b == "policy" for b in behaviors)
+        if n_policy and mover_policy is None:
+            raise ValueError(f"this world has {n_policy} 'policy' mover(s): pass mover_policy=PATH (a checkpoint)")
+        if mover_policy is not None and not n_policy:
             raise ValueError("mover_policy was given, but this world has no 'policy' movers")
+        traffic = load_traffic(mover_policy) if mover_policy is not None else None  # the learning layer's plug-in
+        self.world = World(self.config, 1, rng=self._rng, scenario=self.scenario, traffic=traffic)
         self.possible_agents = list(self.world.agent_names)
         self.agents: list[str] = []
         self._index = {name: i for i, name in enumerate(self.possible_agents)}
@@ -255,8 +252,6 @@ class MarineParallelEnv(ParallelEnv):
             self._rng = np.random.default_rng(seed)
             self.world.rng = self._rng
         self.world.reset()
-        if self._movers is not None:
-            self._movers.reset(self.world)
         self.agents = list(self.possible_agents)
         self._grids = self.world.observe()
         obs = {a: self._grids[0, i] for i, a in enumerate(self.agents)}
@@ -275,7 +270,7 @@ class MarineParallelEnv(ParallelEnv):
         for agent in acting:  # a finished agent's action is ignored, as PettingZoo's parallel envs do
             values[index[agent]] = _action_value(agent, actions[agent])
         act = np.array([values], dtype=np.int64)
-        result = self.world.step(act, self._movers(self.world) if self._movers is not None else None)
+        result = self.world.step(act)
         self._grids = self.world.observe()
         grids = self._grids[0]
         reward, term, trunc = result.reward[0].tolist(), result.terminated[0].tolist(), result.truncated[0].tolist()

@@ -116,9 +116,9 @@ class EpisodeRecords:
 def evaluation_world(config: EnvConfig, episodes: int = 500, seed: int = 2023, movers=None) -> World:
     """The reset world of an evaluation: ``episodes`` environments drawn from the evaluation stream
     ``[seed, 1]`` (the one :func:`run_episodes` plays when given no world); with ``movers`` (a
-    :class:`marine_pz.rl.PolicyMovers`), its policy movers see the grid their policy was trained on."""
-    mover_config = movers.view(config) if movers is not None else None
-    world = World(config, episodes, rng=np.random.default_rng([seed, 1]), mover_config=mover_config)
+    :class:`marine_pz.rl.PolicyMovers`, the world's ``traffic``), its policy movers see the grid their policy
+    was trained on."""
+    world = World(config, episodes, rng=np.random.default_rng([seed, 1]), traffic=movers)
     world.reset()
     return world
 
@@ -141,17 +141,17 @@ def run_episodes(
         seed: the evaluation seed.
         record: keep the ships' states and COLREG classes of every step (for plots and the COLREG evaluation).
         world: an already reset world to use instead (e.g. a scenario); ``config``/``episodes``/``seed`` are
-            then ignored.
-        movers: drives the world's ``policy`` movers (a :class:`marine_pz.rl.PolicyMovers`); required when
-            the world has any.
+            then ignored, and its policy movers are steered by its own ``traffic``.
+        movers: drives the ``policy`` movers of the world this builds (a :class:`marine_pz.rl.PolicyMovers`, the
+            world's ``traffic``); required when it has any.
     """
     if world is None:
         world = evaluation_world(config, episodes, seed, movers)
+    elif movers is not None:
+        raise ValueError("movers steer the world run_episodes builds; a given world brings its own traffic")
     controller.reset(world)
-    if world.n_policy_movers and movers is None:
+    if world.n_policy_movers and world.traffic is None:
         raise ValueError(f"the world has {world.n_policy_movers} policy movers: pass movers (a PolicyMovers)")
-    if movers is not None:
-        movers.reset(world)
     records = EpisodeRecords(np.zeros(0, int), np.zeros(0, int))
     outcome = np.zeros((world.n_envs, world.n_agents), int)
     steps = np.zeros((world.n_envs, world.n_agents), int)
@@ -162,7 +162,7 @@ def run_episodes(
             records.alive.append(world.alive.copy())
             records.classes.append(world.classes)  # a new array each time
         actions = controller.actions(world, grids)
-        result = world.step(actions, movers(world) if movers is not None else None)
+        result = world.step(actions)
         ended = result.outcome != 0
         outcome[ended], steps[ended] = result.outcome[ended], result.steps[ended]
         grids = world.observe()

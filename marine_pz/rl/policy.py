@@ -129,8 +129,10 @@ class PolicyMovers:
     """Drives the ``policy`` movers of a batched world with a trained policy (COLREG-aware traffic).
 
     Each mover keeps a frame stack of its own grids (:meth:`World.observe_movers`), cleared whenever its
-    environment restarts. Call :meth:`reset` once with the world, then ``movers(world)`` before each
-    ``world.step(actions, movers(world))``.
+    environment restarts. It implements :class:`marine_pz.core.traffic.Traffic`: pass it as
+    ``World(config, traffic=movers)``, and the world resets it and asks it for the movers' actions at every step
+    (by hand: :meth:`reset` once with the world, then ``world.step(actions, movers(world))`` in a world without
+    traffic).
 
     Args:
         policy: a :class:`Policy`, or the path of a checkpoint to load one from (greedy). A sampling policy
@@ -166,7 +168,8 @@ class PolicyMovers:
 
     def view(self, config: EnvConfig) -> EnvConfig:
         """``config`` with the grid and COLREG fields the policy was trained on: what the movers see, passed as
-        ``World(config, mover_config=movers.view(config))`` (the agents keep ``config``'s)."""
+        ``World(config, mover_config=movers.view(config))`` (the agents keep ``config``'s), as
+        ``World(config, traffic=movers)`` does."""
         trained = self.policy.env_config or {}
         return EnvConfig.from_flat(config, **{k: trained[k] for k in _GRID_FIELDS if k in trained})
 

@@ -291,7 +291,7 @@ class PPO:
         self.movers = PolicyMovers(cfg.mover_policy) if cfg.mover_policy is not None else None
         self.world = World(
             self.env_config, cfg.n_envs, rng=np.random.default_rng([cfg.seed, 0]), auto_reset=cfg.auto_reset,
-            mover_config=self.movers.view(self.env_config) if self.movers is not None else None,
+            traffic=self.movers,
         )  # fmt: skip
         self.obs_dim = self.world.layout.n_cells
         self.rows = cfg.n_envs * cfg.n_agents
@@ -315,9 +315,7 @@ class PPO:
         self.dones = torch.zeros((T, R))  # the row's episode ended at this step
         self.values = torch.zeros((T, R))
         self.valid = torch.zeros((T, R), dtype=torch.bool)  # the row's ship was in the world
-        self.world.reset()
-        if self.movers is not None:
-            self.movers.reset(self.world)
+        self.world.reset()  # (and its traffic, the movers)
         self.next_obs = torch.from_numpy(self.stack.push(self.world.observe().reshape(R, -1)).copy())
         self.recent: list[tuple[int, int]] = []  # (outcome code, length) of episodes since the last log
         self.recent_violations = 0  # COLREG violations penalised since the last log
@@ -352,8 +350,7 @@ class PPO:
             self.logprobs[t] = torch.log_softmax(logits, -1).gather(1, action[:, None]).squeeze(1)
             self.actions[t] = action
             self.valid[t] = alive
-            mover = self.movers(world) if self.movers is not None else None
-            result = world.step(action.numpy().reshape(E, A), mover)
+            result = world.step(action.numpy().reshape(E, A))  # the world asks its traffic for the movers' actions
             ended = (result.terminated | result.truncated).reshape(R)
             self.rewards[t] = torch.from_numpy(result.reward.reshape(R))
             self.dones[t] = torch.from_numpy((ended | ~alive.numpy()).astype(np.float32))

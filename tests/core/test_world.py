@@ -429,3 +429,52 @@ def _only_old_pairs(world, fresh: np.ndarray) -> bool:
 def test_fair_start_is_checked():
     with pytest.raises(ValueError, match="fair_start"):
         EnvConfig.from_flat(fair_start="sometimes")
+
+
+class CountingTraffic:
+    """A Traffic that steers every policy mover to port and counts what the world asks of it."""
+
+    def __init__(self) -> None:
+        self.resets, self.calls = 0, 0
+
+    def view(self, config):
+        return config
+
+    def reset(self, world) -> None:
+        self.resets += 1
+
+    def __call__(self, world) -> np.ndarray:
+        self.calls += 1
+        return np.full((world.n_envs, world.n_policy_movers), 3)
+
+
+def test_the_world_asks_its_traffic_for_the_policy_movers_actions():
+    config = EnvConfig.from_flat(n_agents=1, n_movers=2, n_static=1, mover_behavior="policy")
+    traffic = CountingTraffic()
+    w = World(config, 3, rng=np.random.default_rng(0), traffic=traffic)
+    w.reset()
+    assert traffic.resets == 1
+    rudder = w.rudder[:, 1:].copy()
+    w.step(np.zeros((3, 1), int))
+    assert traffic.calls == 1
+    np.testing.assert_array_equal(w.rudder[:, 1:], np.maximum(rudder - 5.0, -20.0))  # every mover turned to port
+    w.reset(np.array([True, False, False]))  # one environment restarts: the traffic follows its episode counter
+    assert traffic.resets == 1
+    w.reset()
+    assert traffic.resets == 2
+    with pytest.raises(ValueError, match="traffic steers its policy movers"):
+        w.step(np.zeros((3, 1), int), np.zeros((3, 2), int))
+
+
+def test_traffic_needs_policy_movers_and_the_protocol():
+    with pytest.raises(ValueError, match="no 'policy' movers"):
+        World(EnvConfig.from_flat(n_movers=2), 1, traffic=CountingTraffic())
+    with pytest.raises(TypeError, match="Traffic"):
+        World(EnvConfig.from_flat(n_movers=2, mover_behavior="policy"), 1, traffic=object())
+
+
+def test_load_traffic_passes_a_traffic_through():
+    from marine_pz.core.traffic import load_traffic
+
+    traffic = CountingTraffic()
+    assert load_traffic(traffic) is traffic
