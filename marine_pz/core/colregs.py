@@ -30,7 +30,8 @@ from collections.abc import Mapping
 import numpy as np
 
 from marine_pz.core.config import ColregConfig, EnvConfig
-from marine_pz.core.jit import DEG, broadcast, ego_frame, kernel
+from marine_pz.core.ego import ego_frame
+from marine_pz.core.jit import DEG, broadcast, kernel
 from marine_pz.core.jit import wrap180 as wrap180_scalar
 
 __all__ = [

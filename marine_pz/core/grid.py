@@ -38,6 +38,7 @@ import numpy as np
 
 from marine_pz.core import colregs as colreg_codes
 from marine_pz.core.config import EnvConfig
+from marine_pz.core.ego import ego_frame32
 from marine_pz.core.jit import DEG, kernel
 
 __all__ = ["GridLayout", "build_grids", "cell_centers", "grid_kernel", "ray_in_reach"]
@@ -308,8 +309,7 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
             # Stage 1, the single points: the goal (or the relative objective along its bearing), the static
             # obstacles, the ships.
             dx, dy = gx[e, a] - x, gy[e, a] - y
-            ex = _F32(np.float64(_F32(dx * c)) - dy * s)
-            ey = _F32(np.float64(_F32(dx * s)) + dy * c)
+            ex, ey = ego_frame32(dx, dy, c, s)
             dist = np.hypot(ex, ey)
             if dist > h32:
                 scale = _F32(_F32(p[_REL_GOAL]) / dist)
@@ -319,14 +319,14 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
                 acc[k] += goal_w
             for j in range(S):
                 dx, dy = sx[e, j] - x, sy[e, j] - y
-                k = cell_of(_F32(np.float64(_F32(dx * c)) - dy * s), _F32(np.float64(_F32(dx * s)) + dy * c), p,
-                            lookup)  # fmt: skip
+                ex, ey = ego_frame32(dx, dy, c, s)
+                k = cell_of(ex, ey, p, lookup)
                 if k < C:
                     acc[k] += static_w
             for m in range(M):
                 if seen[e, a, m]:
                     dx, dy = tx[e, a, m] - x, ty[e, a, m] - y
-                    ex, ey = _F32(np.float64(_F32(dx * c)) - dy * s), _F32(np.float64(_F32(dx * s)) + dy * c)
+                    ex, ey = ego_frame32(dx, dy, c, s)
                     ego[0, m], ego[1, m] = ex, ey
                     k = cell_of(ex, ey, p, lookup)
                     if k < C:

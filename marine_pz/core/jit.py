@@ -22,7 +22,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-__all__ = ["DEG", "broadcast", "ego_frame", "kernel", "mod360", "wrap180"]
+__all__ = ["DEG", "broadcast", "kernel", "mod360", "wrap180"]
 
 _SOURCES = hashlib.sha256(b"".join(p.read_bytes() for p in sorted(Path(__file__).parent.glob("*.py")))).hexdigest()
 """The stamp of every kernel's cache entry: the sources of :mod:`marine_pz.core`."""
@@ -69,10 +69,3 @@ def wrap180(angle: float) -> float:
 def mod360(angle: float) -> float:
     """``np.mod(angle, 360)``, skipping the remainder for an angle already in (0, 360) (the same bits)."""
     return angle if 0.0 < angle < 360.0 else np.mod(angle, 360.0)
-
-
-@kernel
-def ego_frame(dx: float, dy: float, cos_h: float, sin_h: float) -> tuple[float, float]:
-    """A world-frame offset (x east, y north) in the ego frame of a ship of heading ψ (x to starboard, y
-    ahead), ``cos_h, sin_h`` = cos ψ, sin ψ: ``(dx·cos ψ − dy·sin ψ, dx·sin ψ + dy·cos ψ)``."""
-    return dx * cos_h - dy * sin_h, dx * sin_h + dy * cos_h

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from marine_pz.core.colregs import CLASS_NAMES
+from marine_pz.core.ego import to_world
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -82,12 +83,8 @@ def _heading_vectors(heading_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _hull_polygons(x: np.ndarray, y: np.ndarray, heading_deg: np.ndarray, scale: float) -> np.ndarray:
     """(N, 5, 2) world-frame hull outlines of ships at (x, y) (m) with the given headings (deg)."""
-    psi = np.deg2rad(heading_deg)[:, None]
-    hx, hy = _HULL[:, 0] * scale, _HULL[:, 1] * scale
-    # Body (starboard, ahead) -> world: starboard = (cos ψ, -sin ψ), ahead = (sin ψ, cos ψ).
-    wx = x[:, None] + hx * np.cos(psi) + hy * np.sin(psi)
-    wy = y[:, None] - hx * np.sin(psi) + hy * np.cos(psi)
-    return np.stack([wx, wy], axis=-1)
+    dx, dy = to_world(_HULL[:, 0] * scale, _HULL[:, 1] * scale, np.asarray(heading_deg)[:, None])  # body -> world
+    return np.stack([x[:, None] + dx, y[:, None] + dy], axis=-1)
 
 
 def setup_world_axes(ax: Axes, world: World, *, legend: bool = True) -> None:
