@@ -34,8 +34,54 @@ CSV_FIELDS = [
 ]  # fmt: skip
 
 
+ENV_FLAGS = (
+    ("--n-agents", "n_agents", int, "Learning ships per environment (1: the paper's single learner)."),
+    ("--n-movers", "n_movers", int, "Random movers per environment (default: the density)."),
+    ("--n-static", "n_static", int, "Static obstacles per environment (default: the density)."),
+    ("--colreg-reading", "colreg_reading", str, 'The classes the grid encodes: "paper" (SPEC §6) or "rules" (the '
+     "COLREG judge's roles of SPEC §10 while at risk of collision)."),
+    ("--colreg-penalty", "colreg_penalty", float, "COLREG reward shaping: reward -colreg_penalty for each violation "
+     "the judge (SPEC §10) charges, at the step it becomes certain; 0: the paper's reward."),
+)  # fmt: skip
+"""The trainers' flags for the environment overrides (``PPOConfig.env``): flag, field, type, help."""
+
+
+def _env_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(add_help=False)
+    for flag, name, kind, text in ENV_FLAGS:
+        parser.add_argument(flag, dest=name, type=kind, default=None, help=text, metavar=kind.__name__.upper())
+    parser.add_argument("--colregs", dest="colregs", action="store_true", default=None,
+                        help="Encode the COLREGs in the grid (the default).")  # fmt: skip
+    parser.add_argument("--no-colregs", dest="colregs", action="store_false", help="Do not encode them.")
+    parser.add_argument(
+        "--env",
+        dest="env",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="Any other environment config field (repeatable), e.g. --env fair_start=always.",
+    )
+    return parser
+
+
+def _env_value(text: str) -> Any:
+    """A ``--env`` value: a number, true/false, none, or the string itself."""
+    lowered = text.strip().lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    if lowered in ("none", "null"):
+        return None
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
 def parse_config(presets: dict[str, PPOConfig], default: str, description: str, argv: list[str] | None = None):
-    """``--preset NAME`` picks a preset; every other flag (one per :class:`PPOConfig` field) overrides it.
+    """``--preset NAME`` picks a preset; every other flag (one per :class:`PPOConfig` field, and the
+    environment's :data:`ENV_FLAGS` and ``--env FIELD=VALUE``) overrides it.
 
     With ``--resume PATH`` the run's own config is read from the checkpoint first, so that the resumed run
     continues exactly; flags given alongside still override it (``--total-steps`` to extend a run).
@@ -54,18 +100,30 @@ def parse_config(presets: dict[str, PPOConfig], default: str, description: str, 
     if known.resume:
         base = config_from_checkpoint(known.resume)
         rest = [*rest, "--resume", known.resume]
+    env_args, rest = _env_parser().parse_known_args(rest)
+    overrides = {k: v for k, v in vars(env_args).items() if k != "env" and v is not None}
+    for item in env_args.env:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise SystemExit(f"--env takes FIELD=VALUE, got {item!r}")
+        overrides[name.strip()] = _env_value(value)
+    if overrides:
+        try:
+            base = dataclasses.replace(base, env={**base.env, **overrides})
+        except (TypeError, ValueError) as err:
+            raise SystemExit(f"bad environment override: {err}") from None
+    env_help = _env_parser().format_help().split("options:", 1)[-1].rstrip()
     description += f"\n\nPresets: {', '.join(sorted(presets))} (--preset NAME, default {default})."
+    description += f"\n\nThe environment (PPOConfig.env, over the density's world):{env_help}"
     return tyro.cli(PPOConfig, default=base, args=rest, description=description), known.preset
 
 
 def config_from_checkpoint(path: str) -> PPOConfig:
     """The :class:`PPOConfig` a checkpoint was trained with."""
-    saved = dict(load_checkpoint(path)["config"])
-    saved["hidden"] = tuple(saved["hidden"])
-    unknown = sorted(set(saved) - {f.name for f in dataclasses.fields(PPOConfig)})
-    if unknown:
-        raise SystemExit(f"checkpoint {path} was trained with config fields this marine_pz lacks: {unknown}")
-    return PPOConfig(**saved)
+    try:
+        return PPOConfig.from_dict(load_checkpoint(path)["config"])
+    except ValueError as err:
+        raise SystemExit(f"checkpoint {path} was trained with {err}") from None
 
 
 class RunLog:
@@ -199,7 +257,9 @@ def train(cfg: PPOConfig, evaluate: Callable[[PPO], dict[str, float]] | None = N
 
 
 def print_config(cfg: PPOConfig, preset: str) -> None:
-    fields = ", ".join(f"{k}={v}" for k, v in dataclasses.asdict(cfg).items())
+    values = dataclasses.asdict(cfg)
+    values = {**values.pop("env"), **values}  # the environment overrides first, by field
+    fields = ", ".join(f"{k}={v}" for k, v in values.items())
     source = f"resumed from {cfg.resume} (its own config, flags applied)" if cfg.resume else f"preset {preset}"
     print(f"{source}: {fields}", flush=True)
 

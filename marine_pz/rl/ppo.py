@@ -16,9 +16,10 @@ bootstrap.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import warnings
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 import torch
@@ -34,6 +35,14 @@ from marine_pz.rl.policy import PolicyMovers
 __all__ = ["PPO", "PRESETS", "SHARED_PRESETS", "PPOConfig", "env_config_of"]
 
 N_ACTIONS = 5
+_LEGACY_ENV_FIELDS = ("n_agents", "n_movers", "n_static", "colregs", "colreg_reading", "colreg_penalty")
+"""World fields of PPO configs saved before ``env``: :meth:`PPOConfig.from_dict` moves them into it."""
+try:  # the trainers' CLI (tyro) sets env through their own flags, not field by field
+    from tyro.conf import Suppress
+
+    _EnvOverrides = Annotated[dict[str, Any], Suppress]
+except ImportError:  # tyro is the train extra's; the learning layer works without it
+    _EnvOverrides = dict[str, Any]
 
 
 @dataclass(frozen=True)
@@ -42,26 +51,16 @@ class PPOConfig:
 
     # --- the world
     density: int = 3
-    """Paper density k: k static obstacles and k random movers, unless n_static / n_movers say otherwise."""
-    n_agents: int = 1
-    """Learning ships per environment (1: the paper's single learner)."""
-    n_movers: int | None = None
-    """Random movers per environment (None: density)."""
-    n_static: int | None = None
-    """Static obstacles per environment (None: density)."""
-    colregs: bool = True
-    """Encode the COLREGs in the grid."""
-    colreg_reading: str = "paper"
-    """The classes the grid encodes: "paper" (SPEC §6, the paper's perception) or "rules" (the COLREG judge's
-    roles of SPEC §10, step by step, while at risk of collision; see ColregConfig.colreg_reading)."""
+    """Paper density k: k static obstacles and k random movers, unless env says otherwise."""
+    env: _EnvOverrides = field(default_factory=dict)
+    """Overrides of the environment's config, by flat field (``EnvConfig.from_flat``) over the density's world:
+    e.g. {"n_agents": 4, "n_movers": 0, "colreg_penalty": 3.0}. The trainers set it with --n-agents, --n-movers,
+    --n-static, --colregs/--no-colregs, --colreg-reading, --colreg-penalty and --env FIELD=VALUE."""
     auto_reset: str = "env"
     """How finished ships are replaced during training: "env" (restart an environment when all its agents are
     done) or "ship" (respawn each finished ship at once)."""
     mover_policy: str | None = None
     """Checkpoint driving the movers (COLREG-aware traffic); None: random movers."""
-    colreg_penalty: float = 0.0
-    """COLREG reward shaping: reward -colreg_penalty for each violation the COLREG judge (SPEC §10) charges,
-    at the step it becomes certain; 0: the paper's reward, no shaping."""
 
     # --- rollouts
     n_envs: int = 256
@@ -134,16 +133,16 @@ class PPOConfig:
     """Show a progress bar."""
 
     def __post_init__(self) -> None:
-        ints = ("density", "n_agents", "n_envs", "rollout_steps", "total_steps", "n_minibatches", "update_epochs",
+        ints = ("density", "n_envs", "rollout_steps", "total_steps", "n_minibatches", "update_epochs",
                 "frame_stack", "torch_threads", "eval_episodes")  # fmt: skip
         for name in ints:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < (0 if name == "density" else 1):
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        for name in ("n_movers", "n_static"):
-            value = getattr(self, name)
-            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
-                raise ValueError(f"{name} must be a non-negative integer or None, got {value!r}")
+        if not isinstance(self.env, dict) or not all(isinstance(k, str) for k in self.env):
+            raise ValueError(f"env must be a dict of environment config fields, got {self.env!r}")
+        object.__setattr__(self, "env", dict(self.env))
+        self.env_config  # noqa: B018  (an unknown field raises TypeError, a bad value ValueError, named)
         for name in ("learning_rate", "adam_eps", "clip_coef", "max_grad_norm"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
@@ -168,6 +167,51 @@ class PPOConfig:
     def batch_size(self) -> int:
         """Samples per update."""
         return self.n_envs * self.n_agents * self.rollout_steps
+
+    @functools.cached_property
+    def env_config(self) -> EnvConfig:
+        """The environment config this run trains in (:func:`env_config_of`)."""
+        return env_config_of(self)
+
+    @property
+    def n_agents(self) -> int:
+        """Learning ships per environment (the environment config's)."""
+        return self.env_config.world.n_agents
+
+    @classmethod
+    def from_dict(cls, saved: dict[str, Any]) -> PPOConfig:
+        """The config of a checkpoint's ``config`` dict; the world fields of configs saved before ``env`` existed
+        (``n_agents``, ``n_movers``, ``n_static``, ``colregs``, ``colreg_reading``, ``colreg_penalty``) become
+        its overrides.
+
+        Raises:
+            ValueError: naming fields this marine_pz does not know.
+        """
+        saved = dict(saved)
+        env = dict(saved.pop("env", {}))
+        for name in _LEGACY_ENV_FIELDS:
+            if name in saved:
+                value = saved.pop(name)
+                if value is not None:
+                    env.setdefault(name, value)
+        if "hidden" in saved:
+            saved["hidden"] = tuple(saved["hidden"])
+        unknown = sorted(set(saved) - {f.name for f in dataclasses.fields(cls)})
+        if unknown:
+            raise ValueError(f"config fields this marine_pz lacks: {unknown}")
+        return cls(**saved, env=env)
+
+
+def env_config_of(cfg: PPOConfig, density: int | None = None) -> EnvConfig:
+    """The environment config a PPO config trains in: the density's world (k static obstacles, k random movers)
+    with the config's ``env`` overrides; at another ``density`` (an evaluation), that density's counts win."""
+    k = cfg.density if density is None else density
+    fields: dict[str, Any] = {"n_movers": k, "n_static": k, **cfg.env}
+    if density is not None:
+        fields.update(n_movers=k, n_static=k)
+    if cfg.mover_policy is not None:
+        fields["mover_behavior"] = "policy"
+    return EnvConfig.from_flat(**fields)
 
 
 PRESETS: dict[str, PPOConfig] = {
@@ -218,9 +262,7 @@ SHARED_PRESETS: dict[str, PPOConfig] = {
     # are masked out of the update.
     "fast": dataclasses.replace(
         PRESETS["fast"],
-        n_agents=4,
-        n_movers=0,
-        n_static=3,
+        env={"n_agents": 4, "n_movers": 0, "n_static": 3},
         n_envs=512,
         rollout_steps=16,
         n_minibatches=8,
@@ -232,25 +274,9 @@ SHARED_PRESETS: dict[str, PPOConfig] = {
     ),
     # The paper's learner (SPEC §8) on the shared world: 100 environments × 4 agents × 75 steps ≈ 30,000 rows.
     "paper": dataclasses.replace(
-        PRESETS["paper"], n_agents=4, n_movers=0, n_static=3, rollout_steps=75, out="runs/shared_paper"
+        PRESETS["paper"], env={"n_agents": 4, "n_movers": 0, "n_static": 3}, rollout_steps=75, out="runs/shared_paper"
     ),
 }
-
-
-def env_config_of(cfg: PPOConfig, density: int | None = None) -> EnvConfig:
-    """The environment config a PPO config trains in (optionally at another density)."""
-    k = cfg.density if density is None else density
-    fields: dict[str, Any] = {
-        "n_agents": cfg.n_agents,
-        "n_movers": k if cfg.n_movers is None or density is not None else cfg.n_movers,
-        "n_static": k if cfg.n_static is None or density is not None else cfg.n_static,
-        "colregs": cfg.colregs,
-        "colreg_reading": cfg.colreg_reading,
-        "colreg_penalty": cfg.colreg_penalty,
-    }
-    if cfg.mover_policy is not None:
-        fields["mover_behavior"] = "policy"
-    return EnvConfig.from_flat(**fields)
 
 
 def native_bfloat16() -> bool:
@@ -457,7 +483,7 @@ class PPO:
         violations, self.recent_violations = self.recent_violations, 0
         n = len(recent)
         out: dict[str, float] = {"episodes_in_batch": float(n)}
-        shaped = self.cfg.colreg_penalty > 0 and n
+        shaped = self.env_config.episode.colreg_penalty > 0 and n
         out["colreg_violations"] = violations / n if shaped else float("nan")
         codes = np.array([c for c, _ in recent], dtype=int)
         for code, name in enumerate(OUTCOME_NAMES):

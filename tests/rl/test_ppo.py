@@ -118,7 +118,7 @@ def test_advantages_are_masked_and_cut_at_episode_ends():
 
 
 def test_collect_counts_only_live_ships_and_fills_every_row():
-    cfg = dataclasses.replace(TINY, n_agents=3, n_movers=0, n_static=3, auto_reset="env")
+    cfg = dataclasses.replace(TINY, env={"n_agents": 3, "n_movers": 0, "n_static": 3}, auto_reset="env")
     ppo = PPO(cfg)
     ppo.collect()
     valid = ppo.valid.numpy()
@@ -260,11 +260,32 @@ def test_atomic_save_leaves_no_partial_file(tmp_path, monkeypatch):
 @pytest.mark.parametrize(
     ("field", "value"),
     [("n_envs", 0), ("gamma", 1.5), ("auto_reset", "sometimes"), ("hidden", ()), ("activation", "gelu"),
-     ("learning_rate", 0.0), ("n_movers", -1), ("precision", "float16")],
+     ("learning_rate", 0.0), ("precision", "float16")],
 )  # fmt: skip
 def test_invalid_ppo_config(field, value):
     with pytest.raises(ValueError, match=field):
         PPOConfig(**{field: value})
+
+
+def test_environment_overrides_are_checked_by_the_environment_config():
+    with pytest.raises(ValueError, match="n_movers"):
+        PPOConfig(env={"n_movers": -1})
+    with pytest.raises(TypeError, match="no_such_field"):
+        PPOConfig(env={"no_such_field": 1})
+    cfg = PPOConfig(density=2, env={"n_agents": 3, "cone_half_angle": 30.0})
+    assert cfg.n_agents == 3 and cfg.env_config.grid.cone_half_angle == 30.0
+    assert cfg.env_config.world.n_movers == 2 and cfg.env_config.world.n_static == 2  # the density's world
+
+
+def test_a_config_saved_before_env_existed_reads_its_world_fields_as_overrides():
+    saved = dataclasses.asdict(PRESETS["fast"])
+    saved.pop("env")
+    saved.update(n_agents=4, n_movers=0, n_static=None, colregs=False, colreg_reading="paper", colreg_penalty=3.0)
+    cfg = PPOConfig.from_dict(saved)
+    assert cfg.env == {"n_agents": 4, "n_movers": 0, "colregs": False, "colreg_reading": "paper", "colreg_penalty": 3.0}
+    assert cfg.env_config.world.n_static == cfg.density  # None: the density's
+    with pytest.raises(ValueError, match="no_such_field"):
+        PPOConfig.from_dict({**saved, "no_such_field": 1})
 
 
 def test_minibatches_of_one_sample_are_refused_and_a_lone_sample_never_poisons_the_weights():

@@ -52,7 +52,7 @@ def test_shared_preset_is_the_default_shared_world():
     cfg = SHARED_PRESETS["fast"]
     world = env_config_of(cfg).world
     assert (world.n_agents, world.n_static, world.n_movers, world.arena_size) == (4, 3, 0, 350.0)
-    assert cfg.auto_reset == "env" and cfg.colregs
+    assert cfg.auto_reset == "env" and cfg.env_config.colreg.colregs
     assert SHARED_PRESETS["paper"].hidden == PRESETS["paper"].hidden and SHARED_PRESETS["paper"].n_agents == 4
 
 
@@ -224,7 +224,7 @@ def test_policy_movers_see_the_grid_their_policy_was_trained_on(checkpoint):
     # The agents draw with the other encoding: their COLREG ray weights differ from the movers'.
     assert not np.array_equal(env.world.layout.ray_weights, env.world.mover_layout.ray_weights)
     with pytest.raises(ValueError, match=r"'horizon': \(120.0, 100.0\)"):
-        PPO(dataclasses.replace(TINY, mover_policy=str(checkpoint), n_movers=1)).movers.reset(
+        PPO(dataclasses.replace(TINY, mover_policy=str(checkpoint), env={**TINY.env, "n_movers": 1})).movers.reset(
             World(EnvConfig.from_flat(n_movers=1, mover_behavior="policy", horizon=100.0), 1)
         )
 
@@ -301,7 +301,7 @@ def test_learning_rate_anneals_by_samples_from_the_full_rate_and_never_to_zero()
 
 def test_shaped_training_resumes_exactly_and_logs_its_violations(tmp_path):
     # The running COLREG encounters are part of the checkpoint: a resumed shaped run makes the same updates.
-    cfg = dataclasses.replace(TINY, colreg_penalty=0.5, n_envs=8)
+    cfg = dataclasses.replace(TINY, env={**TINY.env, "colreg_penalty": 0.5}, n_envs=8)
     assert env_config_of(cfg).episode.colreg_penalty == 0.5
     straight = PPO(cfg)
     stats = [straight.iteration() for _ in range(3)]
@@ -318,7 +318,7 @@ def test_shaped_training_resumes_exactly_and_logs_its_violations(tmp_path):
 
 
 def test_init_from_starts_a_new_run_from_the_weights(checkpoint):
-    tuned = PPO(dataclasses.replace(TINY, init_from=str(checkpoint), colreg_penalty=0.5, seed=5))
+    tuned = PPO(dataclasses.replace(TINY, init_from=str(checkpoint), env={**TINY.env, "colreg_penalty": 0.5}, seed=5))
     saved = torch.load(checkpoint, weights_only=True)["model"]
     for name, value in tuned.model.state_dict().items():
         torch.testing.assert_close(value, saved[name], rtol=0, atol=0)
@@ -328,7 +328,7 @@ def test_init_from_starts_a_new_run_from_the_weights(checkpoint):
 
 
 def test_a_policy_names_the_grid_it_was_trained_on(tmp_path):
-    cfg = dataclasses.replace(TINY, colreg_reading="rules", colregs=True)
+    cfg = dataclasses.replace(TINY, env={**TINY.env, "colreg_reading": "rules", "colregs": True})
     path = save_checkpoint(PPO(cfg).state_dict(), tmp_path / "rules.pt")
     policy = load_policy(path)
     seen = policy.observation_config
