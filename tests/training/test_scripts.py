@@ -83,8 +83,10 @@ def test_a_resumed_log_is_on_disk_before_the_first_new_row(tmp_path):
 def test_single_agent_help_lists_the_fields():
     proc = run("training/single_agent.py", "--help")
     assert proc.returncode == 0
-    for flag in ("--seed", "--density", "--total-steps", "--out", "--resume", "--learning-rate", "--preset"):
-        assert flag in proc.stdout
+    for flag in ("--seed", "--density", "--total-steps", "--out", "--resume", "--learning-rate", "--preset",
+                 "--n-agents", "--n-movers", "--n-static", "--no-colregs", "--colreg-reading", "--colreg-penalty",
+                 "--env"):  # fmt: skip
+        assert flag in proc.stdout, flag
     assert "Adam learning rate" in proc.stdout
 
 
@@ -244,3 +246,21 @@ def test_evaluate_imazu_suite(shared):
     assert "goals" in proc.stdout and "head-on" in proc.stdout
     proc = run("training/evaluate.py", "--suite", "imazu", "--policy", "random")
     assert proc.returncode != 0 and "--checkpoint" in proc.stderr
+
+
+def test_the_environment_flags_set_the_config_s_overrides():
+    sys.path.insert(0, str(ROOT / "training"))
+    from common import parse_config
+
+    from marine_pz.rl.ppo import SHARED_PRESETS
+
+    cfg, _ = parse_config(SHARED_PRESETS, "fast", "test", ["--n-agents", "3", "--no-colregs", "--colreg-penalty",
+                                                            "0.5", "--env", "fair_start=always", "--env",
+                                                            "cone_half_angle=30", "--n-envs", "4"])  # fmt: skip
+    assert cfg.env == {"n_agents": 3, "n_movers": 0, "n_static": 3, "colregs": False, "colreg_penalty": 0.5,
+                       "fair_start": "always", "cone_half_angle": 30}  # fmt: skip
+    assert cfg.n_envs == 4 and cfg.env_config.grid.cone_half_angle == 30.0 and cfg.env_config.world.n_agents == 3
+    with pytest.raises(SystemExit, match="no_such_field"):
+        parse_config(SHARED_PRESETS, "fast", "test", ["--env", "no_such_field=1"])
+    with pytest.raises(SystemExit, match="FIELD=VALUE"):
+        parse_config(SHARED_PRESETS, "fast", "test", ["--env", "fair_start"])
