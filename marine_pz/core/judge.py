@@ -397,6 +397,7 @@ def _write_step(t, R, advance, state, present, fresh, has_fresh, bearing, jump, 
     E, N = present.shape
     J = run.shape[1]
     slot = t % R
+    sin_h, cos_h = np.empty(N), np.empty(N)
     for e in range(E):
         for n in range(N):
             if advance:
@@ -404,13 +405,16 @@ def _write_step(t, R, advance, state, present, fresh, has_fresh, bearing, jump, 
                 broke[e, n] = not prev_present[e, n] or step > jump
             if has_fresh and fresh[e, n]:
                 broke[e, n] = True
+            rad = state[e, n, 2] * DEG
+            sin_h[n], cos_h[n] = math.sin(rad), math.cos(rad)
         for j in range(J):
             own_heading[slot, e, j], own_speed[slot, e, j] = state[e, j, 2], state[e, j, 3]
             own_ok[slot, e, j] = present[e, j] and not broke[e, j]
             for n in range(N):
-                r, tcpa, dcpa, beta, alpha, cross, ahead = pair_step(
-                    state[e, n, 0] - state[e, j, 0], state[e, n, 1] - state[e, j, 1], state[e, j, 2], state[e, j, 3],
-                    state[e, n, 2], state[e, n, 3], bearing[e, j, n])  # fmt: skip
+                r, tcpa, dcpa, beta, alpha, cross, ahead = pair_step_of(
+                    state[e, n, 0] - state[e, j, 0], state[e, n, 1] - state[e, j, 1], state[e, j, 2], sin_h[j],
+                    cos_h[j], state[e, j, 3], state[e, n, 2], sin_h[n], cos_h[n], state[e, n, 3],
+                    bearing[e, j, n])  # fmt: skip
                 valid = present[e, j] and present[e, n] and n != j
                 contig = valid and not broke[e, j] and not broke[e, n]
                 risk = valid and is_at_risk(r, tcpa, dcpa, p[_RANGE], p[_RISK_TCPA], p[_RISK_DCPA])
@@ -535,27 +539,12 @@ def _judge_step(t, R, p, leaving, ring_r, ring_beta, ring_alpha, ring_tcpa, ring
                     if _DUTY[ring_role[start % R, e, j, n]]:
                         pending = min(pending, start)
             for n in range(N):
-                bits = _violations(
-                    e,
-                    j,
-                    n,
-                    t,
-                    L,
-                    pending,
-                    p,
-                    active,
-                    closing,
-                    role,
-                    min_r,
-                    k_cpa,
-                    beta_cpa,
-                    first_cross,
-                    first_port,
-                    first_stbd,
-                    first_course,
-                    first_speed,
-                    k_rel,
-                )
+                if not active[e, j, n]:  # no encounter: nothing charged, nothing to close
+                    charged[e, j, n], done[e, j, n] = 0, False
+                    continue
+                bits = _violations(e, j, n, t, L, pending, p, active, closing, role, min_r, k_cpa, beta_cpa,
+                                   first_cross, first_port, first_stbd, first_course, first_speed,
+                                   k_rel)  # fmt: skip
                 charged[e, j, n] = bits & ~charged_so_far[e, j, n]
                 charged_so_far[e, j, n] |= bits
                 waiting = False
@@ -741,8 +730,15 @@ def closing(dx, dy, own_heading, own_speed, other_heading, other_speed):
     """``(r, tcpa, dcpa)`` of one pair: ``w = v_B − v_A``, TCPA = −(d·w)/(w·w) (0 when w·w <= 1e-9), DCPA =
     |d + TCPA·w| when TCPA > 0, else r."""
     own_rad, other_rad = own_heading * DEG, other_heading * DEG
-    wx = other_speed * math.sin(other_rad) - own_speed * math.sin(own_rad)
-    wy = other_speed * math.cos(other_rad) - own_speed * math.cos(own_rad)
+    return closing_of(dx, dy, math.sin(own_rad), math.cos(own_rad), own_speed, math.sin(other_rad),
+                      math.cos(other_rad), other_speed)  # fmt: skip
+
+
+@kernel
+def closing_of(dx, dy, own_sin, own_cos, own_speed, other_sin, other_cos, other_speed):
+    """:func:`closing` from the sines and cosines of the two headings (computed once per ship)."""
+    wx = other_speed * other_sin - own_speed * own_sin
+    wy = other_speed * other_cos - own_speed * own_cos
     w2 = wx * wx + wy * wy
     tcpa = -(dx * wx + dy * wy) / w2 if w2 > 1e-9 else 0.0
     r = math.hypot(dx, dy)
@@ -755,13 +751,20 @@ def pair_step(dx, dy, own_heading, own_speed, other_heading, other_speed, bearin
     """Every quantity of :func:`pair_quantities` of one pair, ``bearing`` the direction of ``(dx, dy)``
     (``np.degrees(np.arctan2(dx, dy))``, numpy's arctangent, which the caller computes over all pairs at
     once): ``(r, tcpa, dcpa, beta, alpha, cross, ahead)``."""
-    r, tcpa, dcpa = closing(dx, dy, own_heading, own_speed, other_heading, other_speed)
-    other_rad = other_heading * DEG
-    ub_x, ub_y = math.sin(other_rad), math.cos(other_rad)  # B's heading unit vector
-    qx, qy = -dx, -dy  # A minus B
+    own_rad, other_rad = own_heading * DEG, other_heading * DEG
+    return pair_step_of(dx, dy, own_heading, math.sin(own_rad), math.cos(own_rad), own_speed, other_heading,
+                        math.sin(other_rad), math.cos(other_rad), other_speed, bearing)  # fmt: skip
+
+
+@kernel
+def pair_step_of(dx, dy, own_heading, own_sin, own_cos, own_speed, other_heading, other_sin, other_cos, other_speed,
+                 bearing):  # fmt: skip
+    """:func:`pair_step` from the sines and cosines of the two headings (computed once per ship)."""
+    r, tcpa, dcpa = closing_of(dx, dy, own_sin, own_cos, own_speed, other_sin, other_cos, other_speed)
+    qx, qy = -dx, -dy  # A minus B; B's heading unit vector is (other_sin, other_cos)
     beta = wrap180_scalar(bearing - own_heading)
     alpha = wrap180_scalar(bearing + 180.0 - other_heading)
-    return r, tcpa, dcpa, beta, alpha, ub_x * qy - ub_y * qx, qx * ub_x + qy * ub_y > 0
+    return r, tcpa, dcpa, beta, alpha, other_sin * qy - other_cos * qx, qx * other_sin + qy * other_cos > 0
 
 
 @kernel
