@@ -27,7 +27,7 @@ def _register(gymnasium) -> None:
 
 class _RegisterWhenImported(importlib.abc.MetaPathFinder):
     """Registers the id as soon as gymnasium is imported, so that ``import marine_pz`` (and with it
-    ``import marine_pz.core``) does not import gymnasium itself: the core stays numpy only."""
+    ``import marine_pz.core``) does not import gymnasium itself: the core stays numpy and numba only."""
 
     def find_spec(self, name, path, target=None):
         if name != "gymnasium":

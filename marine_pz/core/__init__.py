@@ -1,4 +1,4 @@
-"""The pure-numpy core: config, dynamics, collision grid, COLREGs, scenarios and the batched world.
+"""The core, numpy and numba kernels: config, dynamics, collision grid, COLREGs, scenarios and the batched world.
 
 Nothing here imports gymnasium, pettingzoo, torch or a plotting library.
 """

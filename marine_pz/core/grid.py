@@ -21,12 +21,13 @@ Every observed item contributes weighted points; a cell's value is the mean of t
 **The kernel.** :func:`grid_kernel` builds each observer's grid in four stages: the single points (goal,
 static obstacles, ships), the prediction points of each ray that can reach the horizon (:func:`ray_in_reach`; in
 the paper world most cannot), the walls (only for an observer within a horizon of an edge),
-and the means. :func:`build_grids` runs it over arrays of observers, :class:`marine_pz.core.world.World` over
-its ships directly. Points are binned in float32, as a policy's float32 input would round them: a point's ego
-coordinates are the float32 rounding of the rotation, its prediction points the fused multiply-adds of
-``m + t·v`` (the float32 matrix product of the array version this kernel replaced, bit for bit). A cell's sum
-is exact: every weight is added as ``w + T``, T a power of two above twice the points one observer can get,
-and the count recovered as the rounded multiple of T.
+and the means (:func:`_cone`, :func:`_walls` and :func:`_means` are kernels of their own). :func:`build_grids`
+runs it over arrays of observers, :class:`marine_pz.core.world.World` over its ships, with their COLREG classes.
+Points are binned in float32, as a policy's float32 input would round them: a point's ego coordinates are the
+float32 rounding of the rotation (:func:`marine_pz.core.ego.ego_frame32`), its prediction points the fused
+multiply-adds of ``m + t·v`` (the float32 matrix product of the array code this kernel replaced, bit for bit).
+A cell's total is Σ(w + T), T a power of two above twice the points one observer can get, added in the array
+code's order, and its count the rounded multiple of T: the same means, bit for bit.
 """
 
 from __future__ import annotations
