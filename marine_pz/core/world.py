@@ -27,9 +27,10 @@ import numpy as np
 from marine_pz.core import colregs
 from marine_pz.core.config import MOVER_BEHAVIORS, EnvConfig
 from marine_pz.core.dynamics import dynamics_constants, move_ships, wrap_movers
+from marine_pz.core.geometry import at_risk, closing_quantities, judge_constants, pair_geometry, rules_class
 from marine_pz.core.grid import GridLayout, grid_kernel, tally
 from marine_pz.core.jit import DEG, kernel
-from marine_pz.core.judge import JudgeTracker, at_risk, closing_quantities, judge_constants, pair_geometry, rules_class
+from marine_pz.core.judge import JudgeTracker
 from marine_pz.core.scenario import Scenario
 from marine_pz.core.traffic import Traffic
 

@@ -94,9 +94,16 @@ def test_every_kernel_cache_entry_is_stamped_with_the_sources_of_the_core():
     from pathlib import Path
 
     import marine_pz.core
-    from marine_pz.core import colregs, dynamics, grid, judge, world
+    from marine_pz.core import colregs, dynamics, geometry, grid, judge, world
 
     files = sorted(Path(marine_pz.core.__file__).parent.glob("*.py"))
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in files)).hexdigest()
-    for kernel in (dynamics.move_ships, grid.grid_kernel, colregs.classify_pair, judge.rules_class, world._observe):
+    for kernel in (
+        dynamics.move_ships,
+        grid.grid_kernel,
+        colregs.classify_pair,
+        geometry.rules_class,
+        world._observe,
+        judge._judge_step,
+    ):
         assert kernel._cache._cache_file._source_stamp[1] == digest, kernel
