@@ -288,12 +288,13 @@ class World:
                 drawn = {k: v[~bad] for k, v in drawn.items()}
             else:
                 ok = pending
-            self._place_spawns(ok, drawn)
             n_ok = ok.size
-            self.heading[ok] = self.rng.uniform(0.0, 360.0, (n_ok, A + M))
-            self.speed[ok, :A] = self._agent_speeds((n_ok, A))
-            self.speed[ok, A:] = self._mover_speeds((n_ok, M))
-            self.rudder[ok] = self._spawn_rudders(n_ok)
+            heading = self.rng.uniform(0.0, 360.0, (n_ok, A + M))
+            agent_speed, mover_speed = self._agent_speeds((n_ok, A)), self._mover_speeds((n_ok, M))
+            mover_rudder = self._mover_rudders(n_ok)
+            _place_spawns(ok, drawn["x"], drawn["y"], drawn["gx"], drawn["gy"], drawn["sx"], drawn["sy"], heading,
+                          agent_speed, mover_speed, mover_rudder, self._random_mover, self.x, self.y, self.goal_x,
+                          self.goal_y, self.static_x, self.static_y, self.heading, self.speed, self.rudder)  # fmt: skip
             self._place_mover_goals(ok)
             pending = pending[bad]
             if pending.size == 0:
@@ -351,11 +352,16 @@ class World:
         w = self.config.world
         return self.rng.uniform(w.mover_speed_min, w.mover_speed_max, shape)
 
-    def _spawn_rudders(self, n: int) -> np.ndarray:
-        """``(n, A + M)`` rudders of spawned ships (deg): 0 for agents and non-random movers, uniform for random
-        movers (paper: a steady rudder until the next change)."""
+    def _mover_rudders(self, n: int) -> np.ndarray:
+        """``(n, M)`` rudder draws of spawned movers (deg), uniform: a random mover keeps its draw (paper: a steady
+        rudder until the next change); agents and the other movers start with the rudder at 0."""
         rmax = self.config.dynamics.rudder_max
-        movers = np.where(self._random_mover, self.rng.uniform(-rmax, rmax, (n, self.n_movers)), 0.0)
+        return self.rng.uniform(-rmax, rmax, (n, self.n_movers))
+
+    def _spawn_rudders(self, n: int) -> np.ndarray:
+        """``(n, A + M)`` rudders of spawned ships (deg): 0 for agents and non-random movers, the draws of
+        :meth:`_mover_rudders` for random movers."""
+        movers = np.where(self._random_mover, self._mover_rudders(n), 0.0)
         return np.concatenate([np.zeros((n, self.n_agents)), movers], axis=1)
 
     def _place_mover_goals(self, rows: np.ndarray) -> None:
@@ -483,16 +489,15 @@ class World:
             self._renew_mover_goals()
 
         self._moving[:, :A] = alive
-        outcome, reward, env_done = self._check_outcomes(alive)
+        outcome, reward, terminated, truncated, env_done = self._check_outcomes(alive)
         ended = self.just_ended
         violations = None
         if self.judge is not None:
             violations = self._judge_step(alive, ended, env_done)
             reward = reward - np.float32(self.config.episode.colreg_penalty) * violations.astype(np.float32)
-        truncated = outcome == TIMEOUT
         result = StepResult(
             reward=reward,
-            terminated=ended ^ truncated,  # ended, not by timeout
+            terminated=terminated,
             truncated=truncated,
             outcome=outcome,
             steps=self.steps.copy(),
@@ -541,21 +546,23 @@ class World:
         """``(E, N, 4)`` x, y, heading, speed of the moving ships (the evaluation's trajectory records)."""
         return np.stack([self.x, self.y, self.heading, self.speed], axis=-1)
 
-    def _check_outcomes(self, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _check_outcomes(self, alive: np.ndarray) -> tuple[np.ndarray, ...]:
         """Each live agent's outcome after the move, in SPEC §4's order (safety first), recorded: the agents that
         ended leave :attr:`alive` and enter :attr:`just_ended`.
 
         Returns:
-            ``(outcome, reward, env_done)``: the (E, A) int8 outcome codes of this step, the (E, A) float32 rewards
-            of the outcomes and the (E,) bool environments with no agent left.
+            ``(outcome, reward, terminated, truncated, env_done)``: the (E, A) int8 outcome codes of this step,
+            their float32 rewards, whether each ended by wall, static, ship or goal, or by the timeout, and the
+            (E,) environments with no agent left.
         """
         E, A = self.alive.shape
         outcome, reward = np.empty((E, A), np.int8), np.empty((E, A), np.float32)
+        terminated, truncated = np.empty((E, A), bool), np.empty((E, A), bool)
         env_done, self.just_ended, self.alive = np.empty(E, bool), np.empty((E, A), bool), np.empty((E, A), bool)
         _outcomes(self.x, self.y, self.static_x, self.static_y, self.goal_x, self.goal_y, alive, self._moving,
                   self.steps, self._outcome_constants, self._reward_of, outcome, reward, self.outcome, self.alive,
-                  self.just_ended, env_done)  # fmt: skip
-        return outcome, reward, env_done
+                  self.just_ended, terminated, truncated, env_done)  # fmt: skip
+        return outcome, reward, terminated, truncated, env_done
 
     # ------------------------------------------------------------------ observing
     def observe(self) -> np.ndarray:
@@ -642,15 +649,25 @@ def _check_actions(actions: np.ndarray, shape: tuple[int, ...], name: str) -> np
         if not whole:
             raise ValueError(f"{name} must be integers in [0, 5), got {arr.ravel()[:8]}")
         arr = arr.astype(np.int64)
-    if arr.size and (arr.min() < 0 or arr.max() >= 5):
+    checked = np.ascontiguousarray(arr, dtype=np.int64)
+    if (arr.dtype.kind == "u" and arr.size and arr.max() >= 5) or _outside(checked.reshape(-1), 5):
         out_of_range = (arr < 0) | (arr >= 5)
         raise ValueError(f"{name} must be integers in [0, 5), got {arr[out_of_range].ravel()[:8].tolist()}")
-    return np.ascontiguousarray(arr, dtype=np.int64)
+    return checked
+
+
+@kernel
+def _outside(values, n):
+    """Whether some value lies outside [0, n)."""
+    for k in range(values.size):
+        if values[k] < 0 or values[k] >= n:
+            return True
+    return False
 
 
 @kernel
 def _outcomes(x, y, static_x, static_y, goal_x, goal_y, alive, moving, steps, p, reward_of, outcome, reward,
-              final_outcome, still, ended, env_done):  # fmt: skip
+              final_outcome, still, ended, terminated, truncated, env_done):  # fmt: skip
     """The outcome of each live agent after the move, in SPEC §4's order: wall, static, ship, goal, timeout.
 
     Args:
@@ -660,7 +677,8 @@ def _outcomes(x, y, static_x, static_y, goal_x, goal_y, alive, moving, steps, p,
         reward_of: (6,) float32 reward of each outcome code.
         outcome, reward: (E, A) outputs: this step's outcome codes and their rewards.
         final_outcome: (E, A) each agent's final outcome, set where it ended.
-        still, ended: (E, A) outputs: alive after this step, ended in it. env_done: (E,) output.
+        still, ended: (E, A) outputs: alive after this step, ended in it; terminated, truncated: ended by wall,
+            static, ship or goal, and by the timeout. env_done: (E,) output.
     """
     E, A = alive.shape
     N, S = x.shape[1], static_x.shape[1]
@@ -691,6 +709,8 @@ def _outcomes(x, y, static_x, static_y, goal_x, goal_y, alive, moving, steps, p,
             outcome[e, a] = code
             reward[e, a] = reward_of[code]
             ended[e, a] = code != RUNNING
+            truncated[e, a] = code == TIMEOUT
+            terminated[e, a] = code != RUNNING and code != TIMEOUT
             if code != RUNNING:
                 final_outcome[e, a] = code
             still[e, a] = alive[e, a] and code == RUNNING
@@ -786,3 +806,24 @@ def _start_episodes(rows, rate, alive, just_ended, steps, outcome, episode, char
         outcome[e] = RUNNING
         episode[e] += 1
         charges[e] = 0
+
+
+@kernel
+def _place_spawns(rows, x, y, gx, gy, sx, sy, heading, agent_speed, mover_speed, mover_rudder, random_mover, world_x,
+                  world_y, world_gx, world_gy, world_sx, world_sy, world_heading, world_speed, world_rudder):  # fmt: skip
+    """Write the drawn starts of the environments ``rows`` into the world's arrays: positions, goals, static
+    obstacles, headings, the agents' and movers' speeds, and the rudders (0 but for random movers)."""
+    A = gx.shape[1]
+    for i in range(rows.size):
+        e = rows[i]
+        for j in range(x.shape[1]):
+            world_x[e, j], world_y[e, j], world_heading[e, j] = x[i, j], y[i, j], heading[i, j]
+            if j < A:
+                world_speed[e, j], world_rudder[e, j] = agent_speed[i, j], 0.0
+            else:
+                world_speed[e, j] = mover_speed[i, j - A]
+                world_rudder[e, j] = mover_rudder[i, j - A] if random_mover[j - A] else 0.0
+        for j in range(A):
+            world_gx[e, j], world_gy[e, j] = gx[i, j], gy[i, j]
+        for k in range(sx.shape[1]):
+            world_sx[e, k], world_sy[e, k] = sx[i, k], sy[i, k]
