@@ -22,6 +22,7 @@ __all__ = [
     "ACTION_NAMES",
     "advance",
     "advance_position",
+    "advance_with_trig",
     "apply_action",
     "apply_actions",
     "dynamics_constants",
@@ -78,20 +79,29 @@ def nomoto(heading, rate, rudder, p):
 def advance(x, y, heading, speed, dt):
     """A ship moved along its (new) heading: paper Eq. 3 in the nautical convention, ``x += s·Δt·sin(ψ)``,
     ``y += s·Δt·cos(ψ)`` (x east, y north, ψ clockwise from north)."""
+    x, y, _, _ = advance_with_trig(x, y, heading, speed, dt)
+    return x, y
+
+
+@kernel
+def advance_with_trig(x, y, heading, speed, dt):
+    """:func:`advance`, with the sine and cosine of the heading it used: ``(x, y, sin ψ, cos ψ)``."""
     psi = heading * DEG
+    sin_h, cos_h = math.sin(psi), math.cos(psi)
     run = speed * dt
-    return x + run * math.sin(psi), y + run * math.cos(psi)
+    return x + run * sin_h, y + run * cos_h, sin_h, cos_h
 
 
 @kernel
 def move_ships(x, y, heading, speed, rudder, rate, alive, actions, steps, rudder_draw, new_rudder, change_prob,
-               random_mover, policy_cols, mover_actions, p, size):  # fmt: skip
+               random_mover, policy_cols, mover_actions, p, size, trig):  # fmt: skip
     """One step of the ``(E, N)`` moving ships of a world, in place (the agents first, A = ``alive.shape[1]``).
 
     Live agents apply their actions (a finished agent keeps its speed, rudder, heading and position) and count
     the step; a random mover takes the rudder ``new_rudder`` where its draw ``rudder_draw`` is below
     ``change_prob``; the policy movers (moving-ship indices ``policy_cols``) apply ``mover_actions``; every
-    moving ship then turns and moves.
+    moving ship then turns and moves (:func:`nomoto`, :func:`advance`), and ``trig`` ((E, N, 3)) keeps each
+    moved ship's new heading with its sine and cosine, which the observation reuses.
 
     Returns:
         ``(n_x, n_y)``: the movers that left the ``size`` × ``size`` arena across a west or east edge, and those
@@ -118,7 +128,8 @@ def move_ships(x, y, heading, speed, rudder, rate, alive, actions, steps, rudder
         for j in range(N):
             if j < A and not alive[e, j]:
                 continue
-            x[e, j], y[e, j] = advance(x[e, j], y[e, j], heading[e, j], speed[e, j], p[_DT])
+            x[e, j], y[e, j], sin_h, cos_h = advance_with_trig(x[e, j], y[e, j], heading[e, j], speed[e, j], p[_DT])
+            trig[e, j, 0], trig[e, j, 1], trig[e, j, 2] = heading[e, j], sin_h, cos_h
             if j >= A:
                 if x[e, j] < 0.0 or x[e, j] > size:
                     n_x += 1

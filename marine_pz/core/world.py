@@ -179,6 +179,9 @@ class World:
         self._outcome_constants = np.array([0.5 * w.arena_size, w.hitbox_radius**2, w.goal_radius**2, ep.max_steps])
         self._dynamics = dynamics_constants(config.dynamics)
         self._no_draws = np.zeros((max(E, 1), 0))
+        # Each ship's heading (deg) with its sine and cosine, as the last move computed them; a heading set
+        # otherwise (a reset, a state loaded) differs from the one kept, whose trigonometry is then recomputed.
+        self._trig = np.full((E, N, 3), np.nan)
         self._no_mover_actions = np.zeros((E, 0), dtype=np.int64)
         self._views = {None: self._view_arrays(config, self.layout, S, N)}
         if mover_config is not None:
@@ -479,7 +482,7 @@ class World:
             mover_actions = self._no_mover_actions
         n_x, n_y = move_ships(self.x, self.y, self.heading, self.speed, self.rudder, self.rate, alive, actions,
                               self.steps, draw, new_rudder, w.mover_rudder_change_prob, self._random_mover,
-                              self._policy_cols, mover_actions, self._dynamics, w.arena_size)  # fmt: skip
+                              self._policy_cols, mover_actions, self._dynamics, w.arena_size, self._trig)  # fmt: skip
         if n_x or n_y:  # movers that left the arena reappear on the opposite edge (paper §4.1)
             size = w.arena_size
             draws_x = self.rng.uniform(0.0, size, n_x) if n_x else self._no_draws[0]
@@ -583,9 +586,9 @@ class World:
         grids = np.empty((E, A, self.layout.n_cells), np.float32)
         self.pair_classes = np.empty(self.pair_classes.shape, np.int8)
         self.pair_in_horizon = np.empty(self.pair_in_horizon.shape, bool)
-        _observe(self.x, self.y, self.heading, self.speed, self._agent_cols, self.pair_others, self.goal_x,
-                 self.goal_y, self.static_x, self.static_y, self._moving, active, self.just_ended, self.alive,
-                 self.config.grid.horizon**2, *self._views[None], grids, self.pair_classes,
+        _observe(self.x, self.y, self.heading, self.speed, self._trig, self._agent_cols, self.pair_others,
+                 self.goal_x, self.goal_y, self.static_x, self.static_y, self._moving, active, self.just_ended,
+                 self.alive, self.config.grid.horizon**2, *self._views[None], grids, self.pair_classes,
                  self.pair_in_horizon)  # fmt: skip
         return grids
 
@@ -619,9 +622,9 @@ class World:
         grids = np.empty((E, P, self.mover_layout.n_cells), np.float32)
         codes = np.empty((E, P, self._mover_others.shape[1]), np.int8)
         view = self._views["movers" if "movers" in self._views else None]
-        _observe(self.x, self.y, self.heading, self.speed, self._policy_cols, self._mover_others, self.mover_goal_x,
-                 self.mover_goal_y, self.static_x, self.static_y, self._moving, active, ~active, active, 0.0, *view,
-                 grids, codes, codes.astype(bool))  # fmt: skip
+        _observe(self.x, self.y, self.heading, self.speed, self._trig, self._policy_cols, self._mover_others,
+                 self.mover_goal_x, self.mover_goal_y, self.static_x, self.static_y, self._moving, active, ~active,
+                 active, 0.0, *view, grids, codes, codes.astype(bool))  # fmt: skip
         return grids
 
     @staticmethod
@@ -719,7 +722,7 @@ def _outcomes(x, y, static_x, static_y, goal_x, goal_y, alive, moving, steps, p,
 
 
 @kernel
-def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, static_y, moving, active, final, keep,
+def _observe(x, y, heading, speed, trig, cols, others, goal_x, goal_y, static_x, static_y, moving, active, final, keep,
              horizon2, rules, thresholds, T, p, lookup, centers, basis, weights, grids, codes,
              in_horizon):  # fmt: skip
     """The grids of the observers at moving-ship indices ``cols`` and the COLREG classes of their pairs.
@@ -739,7 +742,10 @@ def _observe(x, y, heading, speed, cols, others, goal_x, goal_y, static_x, stati
             c = cols[o]
             ox[e, o], oy[e, o], oh[e, o] = x[e, c], y[e, c], heading[e, c]
             own_speed = speed[e, c]
-            cos_h, sin_h = math.cos(oh[e, o] * DEG), math.sin(oh[e, o] * DEG)
+            if trig[e, c, 0] == oh[e, o]:  # the trigonometry of the last move (the same function, the same bits)
+                sin_h, cos_h = trig[e, c, 1], trig[e, c, 2]
+            else:
+                cos_h, sin_h = math.cos(oh[e, o] * DEG), math.sin(oh[e, o] * DEG)
             ocos[e, o], osin[e, o] = cos_h, sin_h
             for k in range(K):
                 j = others[o, k]
@@ -809,8 +815,9 @@ def _start_episodes(rows, rate, alive, just_ended, steps, outcome, episode, char
 
 
 @kernel
-def _place_spawns(rows, x, y, gx, gy, sx, sy, heading, agent_speed, mover_speed, mover_rudder, random_mover, world_x,
-                  world_y, world_gx, world_gy, world_sx, world_sy, world_heading, world_speed, world_rudder):  # fmt: skip
+def _place_spawns(rows, x, y, gx, gy, sx, sy, heading, agent_speed, mover_speed, mover_rudder, random_mover,
+                  world_x, world_y, world_gx, world_gy, world_sx, world_sy, world_heading, world_speed,
+                  world_rudder):  # fmt: skip
     """Write the drawn starts of the environments ``rows`` into the world's arrays: positions, goals, static
     obstacles, headings, the agents' and movers' speeds, and the rudders (0 but for random movers)."""
     A = gx.shape[1]
