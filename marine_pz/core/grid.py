@@ -244,16 +244,30 @@ def _means(grid, acc, T):
 
 
 @kernel
-def _walls(acc, x, y, c, s, half, wall_w, centers):
+def _walls(acc, x, y, c, s, half, wall_w, centers, reach):
     """Add ``wall_w`` to ``acc`` in each cell whose centre lies outside the arena, for an observer at ``(x, y)``
-    from the arena's middle with the float32 rotation ``c, s``; ``half`` (float32) half the arena's side. One
-    branch-free loop over the cells, which the compiler vectorises (faster, measured, than finding the few cells
-    near a wall or the columns of squares that reach one)."""
+    from the arena's middle with the float32 rotation ``c, s``; ``half`` (float32) half the arena's side.
+
+    Every centre lies within ``reach`` (the horizon and a metre) of the observer, so a coordinate whose edges
+    are both farther away cannot take a centre out: only the other one is tested. One branch-free loop over the
+    cells, which the compiler vectorises (faster, measured, than finding the few cells near a wall or the
+    columns of squares that reach one).
+    """
     x0, y0 = np.float64(_F32(x)), np.float64(_F32(y))
-    for k in range(centers.shape[1]):
-        wx = _F32(np.float64(_F32(x0 + c * centers[0, k])) + s * centers[1, k])
-        wy = _F32(np.float64(_F32(y0 - s * centers[0, k])) + c * centers[1, k])
-        acc[k] += wall_w * (max(abs(wx), abs(wy)) > half)
+    near_x, near_y = abs(x0) + reach >= half, abs(y0) + reach >= half
+    if near_x and near_y:
+        for k in range(centers.shape[1]):
+            wx = _F32(np.float64(_F32(x0 + c * centers[0, k])) + s * centers[1, k])
+            wy = _F32(np.float64(_F32(y0 - s * centers[0, k])) + c * centers[1, k])
+            acc[k] += wall_w * (max(abs(wx), abs(wy)) > half)
+    elif near_x:
+        for k in range(centers.shape[1]):
+            wx = _F32(np.float64(_F32(x0 + c * centers[0, k])) + s * centers[1, k])
+            acc[k] += wall_w * (abs(wx) > half)
+    elif near_y:
+        for k in range(centers.shape[1]):
+            wy = _F32(np.float64(_F32(y0 - s * centers[0, k])) + c * centers[1, k])
+            acc[k] += wall_w * (abs(wy) > half)
 
 
 @kernel
@@ -347,9 +361,7 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
                 _cone(acc, mx, my, vx, vy, cls[e, a, m], T, p, lookup, basis, weights)
             # Stage 3, the walls: one weight in each cell whose centre lies outside the arena (none for an observer
             # more than a horizon from every edge).
-            dx, dy = x - np.float64(half), y - np.float64(half)
-            if max(abs(dx), abs(dy)) + reach >= half:  # none within a horizon of every edge
-                _walls(acc, dx, dy, c, s, half, wall_w, centers)
+            _walls(acc, x - np.float64(half), y - np.float64(half), c, s, half, wall_w, centers, reach)
             # Stage 4, the means.
             _means(grid, acc, T)
 
