@@ -289,23 +289,25 @@ def ray_in_reach(mx, my, vx, vy, ray, p):
 
 
 @kernel
-def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, seen, cls, active, T, p, lookup,
-                centers, basis, weights):  # fmt: skip
+def grid_kernel(out, x_of, y_of, heading_of, cols, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, others, seen, cls,
+                active, T, p, lookup, centers, basis, weights):  # fmt: skip
     """The grids of E × A observers into ``out`` ((E, A, C) float32).
 
     Args:
-        ox, oy, oh: (E, A) the observers' positions (m) and headings (deg).
-        cos_h, sin_h: (E, A) the cosines and sines of the headings (``np.cos(np.deg2rad(oh))``, ...).
+        x_of, y_of, heading_of: (E, N) positions (m) and headings (deg) of which observer a is column
+            ``cols[a]``.
+        cos_h, sin_h: (E, A) the cosines and sines of the observers' headings (``np.cos(np.deg2rad(...))``).
         gx, gy: (E, A) their goals (m).
         sx, sy: (E, S) the static obstacles (m).
-        tx, ty, th, ts: (E, A, M) each observer's target ships: positions (m), headings (deg), speeds (m/s).
+        tx, ty, th, ts: (E, N') ships' positions (m), headings (deg) and speeds (m/s), of which observer a's
+            m-th target is column ``others[a, m]``.
         seen: (E, A, M) bool, the targets each observer sees; cls: (E, A, M) their COLREG class codes.
         active: (E, A) bool, False for an all-zero grid (an agent that has left the world).
         T: the tally (:func:`tally`), a power of two.
         p, lookup, centers, basis, weights: :attr:`GridLayout.arrays`.
     """
-    E, A = ox.shape
-    S, M, C = sx.shape[1], tx.shape[2], out.shape[2]
+    E, A = gx.shape
+    S, M, C = sx.shape[1], others.shape[1], out.shape[2]
     acc = np.empty(C)
     ego = np.empty((2, M))  # the targets' ego positions (float32 values)
     h32, half = _F32(p[_H]), _F32(p[_HALF])
@@ -318,7 +320,7 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
                 grid[:] = 0.0
                 continue
             acc[:] = 0.0
-            x, y, heading = ox[e, a], oy[e, a], oh[e, a]
+            x, y, heading = x_of[e, cols[a]], y_of[e, cols[a]], heading_of[e, cols[a]]
             c = np.float64(_F32(cos_h[e, a]))  # the rotation in float32, as the policy's input is
             s = np.float64(_F32(sin_h[e, a]))
             # Stage 1, the single points: the goal (or the relative objective along its bearing), the static
@@ -340,7 +342,7 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
                     acc[k] += static_w
             for m in range(M):
                 if seen[e, a, m]:
-                    dx, dy = tx[e, a, m] - x, ty[e, a, m] - y
+                    dx, dy = tx[e, others[a, m]] - x, ty[e, others[a, m]] - y
                     ex, ey = ego_frame32(dx, dy, c, s)
                     ego[0, m], ego[1, m] = ex, ey
                     k = cell_of(ex, ey, p, lookup)
@@ -352,12 +354,13 @@ def grid_kernel(out, ox, oy, oh, cos_h, sin_h, gx, gy, sx, sy, tx, ty, th, ts, s
                 if not seen[e, a, m]:
                     continue
                 mx, my = ego[0, m], ego[1, m]
-                far = reach + ts[e, a, m] * p[_T_MAX]  # every point lies within s·t_max of the ship
+                j = others[a, m]
+                far = reach + ts[e, j] * p[_T_MAX]  # every point lies within s·t_max of the ship
                 if mx * mx + my * my > far * far:
                     continue
-                beta = (th[e, a, m] - heading) * DEG
-                vx = np.float64(_F32(ts[e, a, m] * math.sin(beta)))
-                vy = np.float64(_F32(ts[e, a, m] * math.cos(beta)))
+                beta = (th[e, j] - heading) * DEG
+                vx = np.float64(_F32(ts[e, j] * math.sin(beta)))
+                vy = np.float64(_F32(ts[e, j] * math.cos(beta)))
                 _cone(acc, mx, my, vx, vy, cls[e, a, m], T, p, lookup, basis, weights)
             # Stage 3, the walls: one weight in each cell whose centre lies outside the arena (none for an observer
             # more than a horizon from every edge).
@@ -415,6 +418,8 @@ def build_grids(
     T = tally(statics[0].shape[1], M, len(layout.prediction_times))
     own_x, own_y, heading, goal_x, goal_y = (np.ascontiguousarray(a) for a in own)
     psi = np.deg2rad(heading)
-    grid_kernel(out, own_x, own_y, heading, np.cos(psi), np.sin(psi), goal_x, goal_y, *statics, *ships, visible,
-                classes, np.ascontiguousarray(active), T, *layout.arrays)  # fmt: skip
+    targets = [a.reshape(E, A * M) for a in ships]  # observer a's m-th target is column a·M + m
+    grid_kernel(out, own_x, own_y, heading, np.arange(A), np.cos(psi), np.sin(psi), goal_x, goal_y, *statics,
+                *targets, np.arange(A * M).reshape(A, M), visible, classes, np.ascontiguousarray(active), T,
+                *layout.arrays)  # fmt: skip
     return out

@@ -734,23 +734,20 @@ def _observe(x, y, heading, speed, trig, cols, others, goal_x, goal_y, static_x,
     the horizon, for the observers that ``keep`` them (the ships at sea).
     """
     E, O, K = x.shape[0], cols.size, others.shape[1]
-    ox, oy, oh, ocos, osin = np.empty((E, O)), np.empty((E, O)), np.empty((E, O)), np.empty((E, O)), np.empty((E, O))
-    tx, ty, th, ts = np.empty((E, O, K)), np.empty((E, O, K)), np.empty((E, O, K)), np.empty((E, O, K))
+    ocos, osin = np.empty((E, O)), np.empty((E, O))
     seen, cls = np.empty((E, O, K), np.bool_), np.empty((E, O, K), np.int64)
     for e in range(E):
         for o in range(O):
             c = cols[o]
-            ox[e, o], oy[e, o], oh[e, o] = x[e, c], y[e, c], heading[e, c]
-            own_speed = speed[e, c]
-            if trig[e, c, 0] == oh[e, o]:  # the trigonometry of the last move (the same function, the same bits)
+            ox, oy, oh, own_speed = x[e, c], y[e, c], heading[e, c], speed[e, c]
+            if trig[e, c, 0] == oh:  # the trigonometry of the last move (the same function, the same bits)
                 sin_h, cos_h = trig[e, c, 1], trig[e, c, 2]
             else:
-                cos_h, sin_h = math.cos(oh[e, o] * DEG), math.sin(oh[e, o] * DEG)
+                cos_h, sin_h = math.cos(oh * DEG), math.sin(oh * DEG)
             ocos[e, o], osin[e, o] = cos_h, sin_h
             for k in range(K):
                 j = others[o, k]
-                tx[e, o, k], ty[e, o, k], th[e, o, k], ts[e, o, k] = x[e, j], y[e, j], heading[e, j], speed[e, j]
-                dx, dy = x[e, j] - ox[e, o], y[e, j] - oy[e, o]
+                dx, dy = x[e, j] - ox, y[e, j] - oy
                 vis = active[e, o] and (moving[e, j] or (final[e, o] and j < O and final[e, j]))
                 code = 0
                 if vis:
@@ -760,7 +757,7 @@ def _observe(x, y, heading, speed, trig, cols, others, goal_x, goal_y, static_x,
                             dy,
                             cos_h,
                             sin_h,
-                            oh[e, o],
+                            oh,
                             own_speed,
                             heading[e, j],
                             speed[e, j],
@@ -771,14 +768,14 @@ def _observe(x, y, heading, speed, trig, cols, others, goal_x, goal_y, static_x,
                             thresholds[4],
                         )
                     else:
-                        code = colregs.classify_pair(dx, dy, cos_h, sin_h, oh[e, o], own_speed, heading[e, j],
+                        code = colregs.classify_pair(dx, dy, cos_h, sin_h, oh, own_speed, heading[e, j],
                                                      speed[e, j], thresholds[0], thresholds[1], thresholds[2],
                                                      thresholds[3])  # fmt: skip
                 seen[e, o, k], cls[e, o, k] = vis, code
                 codes[e, o, k] = code if keep[e, o] else 0
                 in_horizon[e, o, k] = vis and keep[e, o] and dx * dx + dy * dy <= horizon2
-    grid_kernel(grids, ox, oy, oh, ocos, osin, goal_x, goal_y, static_x, static_y, tx, ty, th, ts, seen, cls, active,
-                T, p, lookup, centers, basis, weights)  # fmt: skip
+    grid_kernel(grids, x, y, heading, cols, ocos, osin, goal_x, goal_y, static_x, static_y, x, y, heading, speed,
+                others, seen, cls, active, T, p, lookup, centers, basis, weights)  # fmt: skip
 
 
 @kernel
