@@ -468,10 +468,6 @@ class World:
         E, A, M = self.n_envs, self.n_agents, self.n_movers
         w = self.config.world
         alive = self.alive
-        # Every environment draws its movers' rudder changes (whether random movers or not), then the changes.
-        draw = self.rng.random((E, M)) if M else self._no_draws
-        new_rudder = self.rng.uniform(-self.config.dynamics.rudder_max, self.config.dynamics.rudder_max, (E, M)) \
-            if M else self._no_draws  # fmt: skip
         if self.n_policy_movers:
             if mover_actions is None:
                 raise ValueError(f"this world has {self.n_policy_movers} policy movers: pass mover_actions")
@@ -480,6 +476,10 @@ class World:
             raise ValueError("mover_actions given, but this world has no policy movers")
         else:
             mover_actions = self._no_mover_actions
+        # Every environment draws its movers' rudder changes (whether random movers or not), then the changes.
+        draw = self.rng.random((E, M)) if M else self._no_draws
+        new_rudder = self.rng.uniform(-self.config.dynamics.rudder_max, self.config.dynamics.rudder_max, (E, M)) \
+            if M else self._no_draws  # fmt: skip
         n_x, n_y = move_ships(self.x, self.y, self.heading, self.speed, self.rudder, self.rate, alive, actions,
                               self.steps, draw, new_rudder, w.mover_rudder_change_prob, self._random_mover,
                               self._policy_cols, mover_actions, self._dynamics, w.arena_size, self._trig)  # fmt: skip

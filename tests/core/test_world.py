@@ -478,3 +478,16 @@ def test_load_traffic_passes_a_traffic_through():
 
     traffic = CountingTraffic()
     assert load_traffic(traffic) is traffic
+
+
+def test_refused_mover_actions_leave_the_world_as_it_was():
+    config = EnvConfig.from_flat(n_agents=1, n_movers=2, n_static=1, mover_behavior="policy")
+    w = World(config, 2, rng=np.random.default_rng(3))
+    w.reset()
+    before, rng_state = w.get_state(), w.rng.bit_generator.state
+    for bad in (None, np.zeros((2, 3), int), np.full((2, 2), 7)):
+        with pytest.raises(ValueError, match=r"mover_actions|policy movers"):
+            w.step(np.zeros((2, 1), int), bad)
+    after = w.get_state()
+    assert all(np.array_equal(before[k], after[k]) for k in before if k != "rng")
+    assert w.rng.bit_generator.state == rng_state
