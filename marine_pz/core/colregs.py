@@ -122,11 +122,11 @@ def classify_pair(dx, dy, cos_h, sin_h, own_heading, own_speed, target_heading, 
         return HEAD_ON
     phi = d_psi * DEG
     wx, wy = math.sin(phi), math.cos(phi)  # the target's course, ego frame
-    r = math.hypot(ex, ey)
+    # Comparisons with multiples of r = hypot(ex, ey) go through _exceeds, which needs the hypot only where the
+    # answer is not clear from the squares (the same answers).
     # Own ship inside the target's stern sector: the angle between the target's course and the line from
     # the target to the own ship exceeds 180° - sector/2.
-    stern_r = stern_cos * r
-    if ex * wx + ey * wy > -stern_r and own_speed > target_speed:
+    if own_speed > target_speed and _exceeds(ex * wx + ey * wy, -stern_cos, ex, ey):
         return OVERTAKING
     # Course lines: own (0, a) and target (ex, ey) + b·(wx, wy) meet at a = ey - ex·wy/wx, b = -ex/wx
     # (computed as q = ex/wx = -b).
@@ -137,14 +137,35 @@ def classify_pair(dx, dy, cos_h, sin_h, own_heading, own_speed, target_heading, 
     # Target on either bow (|β| <= 90°) on a converging course: starboard (β >= 0) gives way, port stands on.
     # No arctangent: with cos β = ey/r and sin β = ex/r, |β| <= bmax + tol iff ey >= r·cos(bmax + tol), and
     # β >= -tol iff ex >= -r·sin(tol) (every β but those within tol of dead astern).
-    bow_converging = ey >= r * bow_cos and converge
-    starboard = ex >= r * _NEG_SIN_TOL
-    if starboard and bow_converging:
+    bow_converging = converge and not _exceeds(-ey, -bow_cos, ex, ey)  # ey >= r·bow_cos
+    if bow_converging and not _exceeds(-ex, -_NEG_SIN_TOL, ex, ey):  # ex >= r·(-sin tol)
         return GIVE_WAY
-    overtaken = ey < stern_r and target_speed > own_speed
+    overtaken = target_speed > own_speed and _exceeds(-ey, -stern_cos, ex, ey)  # ey < r·stern_cos
     if bow_converging or overtaken:  # converging on the port bow, or overtaken
         return STAND_ON
     return NONE
+
+
+@kernel
+def _exceeds(v, k, ex, ey):
+    """``v > k·hypot(ex, ey)`` as float64 evaluates it (the product rounded), deciding from the squares where
+    they differ by more than 1e-9 (their rounding is a few 1e-16) and from the hypot itself otherwise."""
+    if v <= 0.0 and k >= 0.0:
+        return False  # k·r >= 0 >= v
+    if v > 0.0 and k <= 0.0:
+        return v > k * math.hypot(ex, ey) if k == 0.0 else True  # k·r <= 0 < v (0 at r = 0: decided exactly)
+    lhs, rhs = v * v, k * k * (ex * ex + ey * ey)
+    if v > 0.0:  # both positive: v > k·r iff v² > k²·r²
+        if lhs > rhs * (1.0 + 1e-9):
+            return True
+        if lhs < rhs * (1.0 - 1e-9):
+            return False
+    else:  # both negative: v > k·r iff v² < k²·r²
+        if lhs < rhs * (1.0 - 1e-9):
+            return True
+        if lhs > rhs * (1.0 + 1e-9):
+            return False
+    return v > k * math.hypot(ex, ey)
 
 
 @kernel
