@@ -223,3 +223,24 @@ def test_a_world_in_the_rules_reading_reports_and_draws_those_classes():
     assert np.abs(grids["rules"]).sum() < np.abs(grids["paper"]).sum()
     with pytest.raises(ValueError, match="colreg_reading"):
         marine_pz.parallel_env(colreg_reading="literal")
+
+
+def test_the_distance_comparisons_decide_as_the_hypot_does():
+    # classify_pair compares with multiples of r = hypot(ex, ey) through _exceeds, which skips the hypot where
+    # the squares decide: the same answers everywhere, at the boundary too (numpy's hypot, the C library's, is
+    # the reference: Python's math.hypot rounds differently in the last bit).
+    import numpy as np
+
+    from marine_pz.core.colregs import _exceeds
+
+    rng = np.random.default_rng(0)
+    ex, ey = rng.uniform(-300, 300, 20_000), rng.uniform(-300, 300, 20_000)
+    k = rng.choice([0.3826834323650898, -0.3826834323650898, 1.7453292519943295e-08, 0.0, 2.0], 20_000)
+    r = np.hypot(ex, ey)
+    v = np.concatenate([rng.uniform(-400, 400, 10_000), (k * r)[10_000:] * rng.choice([1.0, 1 + 1e-15, 1 - 1e-15],
+                                                                                      10_000)])  # fmt: skip
+    v[:100], ex[:50], ey[:50] = 0.0, 0.0, 0.0  # zero values and zero distances
+    got = [_exceeds(a, b, c, d) for a, b, c, d in zip(v, k, ex, ey, strict=True)]
+    want = [bool(a > b * np.hypot(c, d)) for a, b, c, d in zip(v, k, ex, ey, strict=True)]  # libm, as numpy
+    assert got == want
+    assert 0 < sum(want) < len(want)
