@@ -144,20 +144,21 @@ def wrap_movers(x, y, n_agents, size, draws_x, draws_y):
     (east) edge moves to the east (west) edge at the next of ``draws_x`` as its y; then one beyond the south
     (north) edge moves to the north (south) edge at the next of ``draws_y`` as its x (movers in row-major
     order; the draws uniform in [0, size), as many as :func:`move_ships` counted)."""
-    E, N = x.shape
+    _wrap_axis(x, y, n_agents, size, draws_x)
+    _wrap_axis(y, x, n_agents, size, draws_y)
+
+
+@kernel
+def _wrap_axis(coord, other, n_agents, size, draws):
+    """One pass of :func:`wrap_movers`: a mover beyond an edge of ``coord`` moves to the opposite edge, at the next
+    of ``draws`` along ``other``."""
+    E, N = coord.shape
     k = 0
     for e in range(E):
         for j in range(n_agents, N):
-            if x[e, j] < 0.0 or x[e, j] > size:
-                x[e, j] = size if x[e, j] < 0.0 else 0.0
-                y[e, j] = draws_x[k]
-                k += 1
-    k = 0
-    for e in range(E):
-        for j in range(n_agents, N):
-            if y[e, j] < 0.0 or y[e, j] > size:
-                y[e, j] = size if y[e, j] < 0.0 else 0.0
-                x[e, j] = draws_y[k]
+            if coord[e, j] < 0.0 or coord[e, j] > size:
+                coord[e, j] = size if coord[e, j] < 0.0 else 0.0
+                other[e, j] = draws[k]
                 k += 1
 
 

@@ -294,11 +294,7 @@ class World:
             n_ok = ok.size
             heading = self.rng.uniform(0.0, 360.0, (n_ok, A + M))
             agent_speed, mover_speed = self._agent_speeds((n_ok, A)), self._mover_speeds((n_ok, M))
-            mover_rudder = self._mover_rudders(n_ok)
-            _place_spawns(ok, drawn["x"], drawn["y"], drawn["gx"], drawn["gy"], drawn["sx"], drawn["sy"], heading,
-                          agent_speed, mover_speed, mover_rudder, self._random_mover, self.x, self.y, self.goal_x,
-                          self.goal_y, self.static_x, self.static_y, self.heading, self.speed, self.rudder)  # fmt: skip
-            self._place_mover_goals(ok)
+            self._place(ok, drawn, heading, agent_speed, mover_speed, self._mover_rudders(n_ok))
             pending = pending[bad]
             if pending.size == 0:
                 return
@@ -316,17 +312,16 @@ class World:
             B = pending.size
             drawn, bad = self._draw_spawns(B * K)
             heading = self.rng.uniform(0.0, 360.0, (B * K, A + M))
-            speed = np.concatenate([self._agent_speeds((B * K, A)), self._mover_speeds((B * K, M))], axis=1)
-            rudder = self._spawn_rudders(B * K)
-            state = np.stack([drawn["x"], drawn["y"], heading, speed], axis=-1)
+            agent_speed, mover_speed = self._agent_speeds((B * K, A)), self._mover_speeds((B * K, M))
+            mover_rudder = self._mover_rudders(B * K)
+            state = np.stack([drawn["x"], drawn["y"], heading, np.concatenate([agent_speed, mover_speed], 1)], -1)
             bad |= self._unfair(state, np.ones(A, dtype=bool), np.ones((B * K, A + M), dtype=bool))
             good = ~bad.reshape(B, K)
             found = good.any(axis=1)
             pick = (np.arange(B) * K + good.argmax(axis=1))[found]
             ok = pending[found]
-            self._place_spawns(ok, {k: v[pick] for k, v in drawn.items()})
-            self.heading[ok], self.speed[ok], self.rudder[ok] = heading[pick], speed[pick], rudder[pick]
-            self._place_mover_goals(ok)
+            self._place(ok, {k: v[pick] for k, v in drawn.items()}, heading[pick], agent_speed[pick],
+                        mover_speed[pick], mover_rudder[pick])  # fmt: skip
             pending = pending[~found]
             if pending.size == 0:
                 return
@@ -346,10 +341,13 @@ class World:
         bad = self._spawn_conflicts(ax, ay, gx, gy, x, y, sx, sy, np.ones((n, A + M), dtype=bool))
         return {"x": x, "y": y, "gx": gx, "gy": gy, "sx": sx, "sy": sy}, bad
 
-    def _place_spawns(self, rows: np.ndarray, drawn: dict[str, np.ndarray]) -> None:
-        self.x[rows], self.y[rows] = drawn["x"], drawn["y"]
-        self.goal_x[rows], self.goal_y[rows] = drawn["gx"], drawn["gy"]
-        self.static_x[rows], self.static_y[rows] = drawn["sx"], drawn["sy"]
+    def _place(self, rows, drawn, heading, agent_speed, mover_speed, mover_rudder) -> None:
+        """Start the environments ``rows`` from their draws (:meth:`_draw_spawns`, headings, speeds and the movers'
+        rudder draws), and give their policy movers goals."""
+        _place_spawns(rows, drawn["x"], drawn["y"], drawn["gx"], drawn["gy"], drawn["sx"], drawn["sy"], heading,
+                      agent_speed, mover_speed, mover_rudder, self._random_mover, self.x, self.y, self.goal_x,
+                      self.goal_y, self.static_x, self.static_y, self.heading, self.speed, self.rudder)  # fmt: skip
+        self._place_mover_goals(rows)
 
     def _mover_speeds(self, shape: tuple[int, ...]) -> np.ndarray:
         w = self.config.world
@@ -360,12 +358,6 @@ class World:
         rudder until the next change); agents and the other movers start with the rudder at 0."""
         rmax = self.config.dynamics.rudder_max
         return self.rng.uniform(-rmax, rmax, (n, self.n_movers))
-
-    def _spawn_rudders(self, n: int) -> np.ndarray:
-        """``(n, A + M)`` rudders of spawned ships (deg): 0 for agents and non-random movers, the draws of
-        :meth:`_mover_rudders` for random movers."""
-        movers = np.where(self._random_mover, self._mover_rudders(n), 0.0)
-        return np.concatenate([np.zeros((n, self.n_agents)), movers], axis=1)
 
     def _place_mover_goals(self, rows: np.ndarray) -> None:
         if self.n_policy_movers:
