@@ -299,17 +299,25 @@ def run_figures(figures: Sequence[Figure], seconds: float, rounds: int = 3, seed
 
 
 class _Timers:
-    """Wall-clock time spent inside chosen methods, by label: each method is wrapped while the block runs."""
+    """Wall-clock time spent inside chosen methods, by label: each method is wrapped while the block runs.
 
-    def __init__(self, targets: dict[str, tuple[Any, str]]) -> None:
-        self.targets, self.spent = targets, dict.fromkeys(targets, 0.0)
+    ``targets`` maps a label to one ``(owner, name)`` method or a list of them; a label in ``within`` counts only
+    the calls made while a call of the label it maps to is running (the rollout's forward passes, not the
+    update's).
+    """
+
+    def __init__(self, targets: dict[str, Any], within: dict[str, str] | None = None) -> None:
+        self.targets, self.within = targets, within or {}
+        self.spent = dict.fromkeys(targets, 0.0)
+        self._running = dict.fromkeys(targets, 0)
         self._saved: list[tuple[Any, str, Any]] = []
 
     def __enter__(self) -> _Timers:
-        for label, (owner, name) in self.targets.items():
-            original = getattr(owner, name)
-            self._saved.append((owner, name, original))
-            setattr(owner, name, self._timed(label, original))
+        for label, methods in self.targets.items():
+            for owner, name in methods if isinstance(methods, list) else [methods]:
+                original = getattr(owner, name)
+                self._saved.append((owner, name, original))
+                setattr(owner, name, self._timed(label, original))
         return self
 
     def __exit__(self, *exc) -> None:
@@ -317,16 +325,29 @@ class _Timers:
             setattr(owner, name, original)
 
     def _timed(self, label: str, func: Callable) -> Callable:
-        spent = self.spent
+        spent, running, outer = self.spent, self._running, self.within.get(label)
 
         def timed(*args, **kwargs):
+            if outer is not None and not running[outer]:
+                return func(*args, **kwargs)
+            running[label] += 1
             start = time.perf_counter()
             try:
                 return func(*args, **kwargs)
             finally:
                 spent[label] += time.perf_counter() - start
+                running[label] -= 1
 
         return timed
+
+
+def _run_for(step: Callable[[], Any], seconds: float) -> tuple[float, int]:
+    """Call ``step`` for about ``seconds`` (at least once); the elapsed time and the number of calls."""
+    start, calls = time.perf_counter(), 0
+    while time.perf_counter() - start < seconds or not calls:
+        step()
+        calls += 1
+    return time.perf_counter() - start, calls
 
 
 def profile_split(seconds: float = 3.0, seed: int = 0) -> dict[str, dict[str, float]]:
@@ -353,11 +374,7 @@ def profile_split(seconds: float = 3.0, seed: int = 0) -> dict[str, dict[str, fl
             "ParallelEnv.step": (MarineParallelEnv, "step"),
         }
         with _Timers(targets) as timers:
-            start, steps = time.perf_counter(), 0
-            while time.perf_counter() - start < seconds:
-                step()
-                steps += 1
-            total = time.perf_counter() - start
+            total, steps = _run_for(step, seconds)
         spent = timers.spent
         parts = {k: spent[k] for k in ("world step (dynamics, outcomes)", "world observe (grids, classes)", "infos")}
         parts["PettingZoo dicts and checks"] = spent["ParallelEnv.step"] - sum(parts.values())
@@ -391,62 +408,23 @@ def _profile_ppo(seconds: float, seed: int) -> dict[str, float]:
     learner = ppo.PPO(dataclasses.replace(ppo.PRESETS["fast"], seed=seed))
     learner.iteration()  # warm-up
     model = type(learner.model)
-    # The forward passes are counted inside collect only (the update's are the update's).
     targets = {
         "world step (dynamics, outcomes, resets)": (World, "step"),
         "world observe (grids, classes)": (World, "observe"),
-        "forward passes": (model, "forward_pass"),
-        "action sampling": (ppo, "sample_actions"),
+        "policy and value forward passes": [(model, "logits"), (model, "value")],
+        "action sampling": (ppo, "sample_actions"),  # imported by name into the PPO module: timed there
         "frame stack": (FrameStack, "push"),
         "collect": (ppo.PPO, "collect"),
         "returns (GAE)": (ppo.PPO, "advantages"),
         "update (epochs of minibatches)": (ppo.PPO, "update"),
     }
-    collecting = [False]
-
-    def counting(method):
-        def forward(self, x):
-            if not collecting[0]:
-                return method(self, x)
-            start = time.perf_counter()
-            try:
-                return method(self, x)
-            finally:
-                forwards[0] += time.perf_counter() - start
-
-        return forward
-
-    forwards = [0.0]
-    del targets["forward passes"]
-    saved = {name: getattr(model, name) for name in ("logits", "value")}
-    original_collect = ppo.PPO.collect
-
-    def collect(self):
-        collecting[0] = True
-        try:
-            return original_collect(self)
-        finally:
-            collecting[0] = False
-
-    for name, method in saved.items():
-        setattr(model, name, counting(method))
-    ppo.PPO.collect = collect
-    try:
-        with _Timers(targets) as timers:
-            start, iterations = time.perf_counter(), 0
-            while time.perf_counter() - start < seconds or not iterations:
-                learner.iteration()
-                iterations += 1
-            total = time.perf_counter() - start
-    finally:
-        for name, method in saved.items():
-            setattr(model, name, method)
-        ppo.PPO.collect = original_collect
+    # The forward passes are counted inside collect only (the update's are the update's).
+    with _Timers(targets, within={"policy and value forward passes": "collect"}) as timers:
+        total, iterations = _run_for(learner.iteration, seconds)
     spent = timers.spent
-    parts = {k: spent[k] for k in ("world step (dynamics, outcomes, resets)", "world observe (grids, classes)")}
-    parts["policy and value forward passes"] = forwards[0]
-    parts["action sampling"] = spent["action sampling"]
-    parts["frame stack"] = spent["frame stack"]
+    collect_parts = ("world step (dynamics, outcomes, resets)", "world observe (grids, classes)",
+                     "policy and value forward passes", "action sampling", "frame stack")  # fmt: skip
+    parts = {k: spent[k] for k in collect_parts}
     parts["collect: the rest (tensors, storage)"] = spent["collect"] - sum(parts.values())
     parts["returns (GAE)"] = spent["returns (GAE)"]  # called by the update
     parts["update (epochs of minibatches)"] = spent["update (epochs of minibatches)"] - spent["returns (GAE)"]
