@@ -100,7 +100,8 @@ def parse_config(presets: dict[str, PPOConfig], default: str, description: str, 
     if known.resume:
         base = config_from_checkpoint(known.resume)
         rest = [*rest, "--resume", known.resume]
-    env_args, rest = _env_parser().parse_known_args(rest)
+    env_parser = _env_parser()
+    env_args, rest = env_parser.parse_known_args(rest)
     overrides = {k: v for k, v in vars(env_args).items() if k != "env" and v is not None}
     for item in env_args.env:
         name, sep, value = item.partition("=")
@@ -112,7 +113,7 @@ def parse_config(presets: dict[str, PPOConfig], default: str, description: str, 
             base = dataclasses.replace(base, env={**base.env, **overrides})
         except (TypeError, ValueError) as err:
             raise SystemExit(f"bad environment override: {err}") from None
-    env_help = _env_parser().format_help().split("options:", 1)[-1].rstrip()
+    env_help = env_parser.format_help().split("options:", 1)[-1].rstrip()
     description += f"\n\nPresets: {', '.join(sorted(presets))} (--preset NAME, default {default})."
     description += f"\n\nThe environment (PPOConfig.env, over the density's world):{env_help}"
     return tyro.cli(PPOConfig, default=base, args=rest, description=description), known.preset
