@@ -22,8 +22,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).with_name("golden.json")
-SHARED = str(ROOT / "checkpoints" / "shared_policy.pt")
-SINGLE = str(ROOT / "checkpoints" / "single_agent.pt")
+SHARED = "checkpoints/shared_policy.pt"  # relative to the repository (the JSON names the checkpoint as given)
+SINGLE = "checkpoints/single_agent.pt"
 
 WORLDS = {
     "single_learner": {"seed": 0, "episodes": 3, "fields": {}},
