@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from marine_pz.core.world import OUTCOME_NAMES
 from marine_pz.eval import summarize
+from marine_pz.world import OUTCOME_NAMES
 
 
 def add_run_arguments(p: argparse.ArgumentParser, total_steps: int, steps: str) -> None:

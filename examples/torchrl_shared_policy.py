@@ -28,7 +28,7 @@ from torchrl.modules import MLP, ProbabilisticActor, ValueOperator
 from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
 import marine_pz
-from marine_pz.core.world import OUTCOME_NAMES
+from marine_pz.world import OUTCOME_NAMES
 
 GROUP = "ship"  # TorchRL's default grouping of the agents ship_0, ship_1, ...
 

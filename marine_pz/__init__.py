@@ -9,13 +9,12 @@ from os import PathLike
 from typing import Any
 
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.scenario import Scenario, load_scenario
+from marine_pz.core.constants import SINGLE_SHIP_ID
+from marine_pz.world.scenario import Scenario, load_scenario
 
 __version__ = "0.1.0"
 __all__ = ["SINGLE_SHIP_ID", "EnvConfig", "Scenario", "__version__", "env", "load_scenario", "parallel_env"]
 
-SINGLE_SHIP_ID = "marine_pz/SingleShip-v0"
-"""``gymnasium.make(SINGLE_SHIP_ID, **config_fields)``: the single learner (:class:`marine_pz.envs.SingleShipEnv`)."""
 
 
 def _register(gymnasium) -> None:
@@ -27,7 +26,8 @@ def _register(gymnasium) -> None:
 
 class _RegisterWhenImported(importlib.abc.MetaPathFinder):
     """Registers the id as soon as gymnasium is imported, so that ``import marine_pz`` (and with it
-    ``import marine_pz.core``) does not import gymnasium itself: the core stays numpy and numba only."""
+    ``import marine_pz.core``) does not import gymnasium itself: the layers below the environments stay numpy
+    and numba only."""
 
     def find_spec(self, name, path, target=None):
         if name != "gymnasium":

@@ -111,7 +111,7 @@ def _set_torch_threads() -> None:
 def _vector_stepper(seed: int) -> Stepper:
     """The batched core of the paper world: step and build every grid, 1024 environments."""
     from marine_pz.core.config import EnvConfig
-    from marine_pz.core.world import World
+    from marine_pz.world import World
 
     rng = np.random.default_rng(seed)
     world = World(EnvConfig(), VECTOR_ENVS, rng=rng, auto_reset="env")
@@ -357,8 +357,8 @@ def profile_split(seconds: float = 3.0, seed: int = 0) -> dict[str, dict[str, fl
         ``{setup: {part: per cent}}`` plus each setup's ``"total_us"`` per step (or per iteration); printed too.
     """
     import marine_pz
-    from marine_pz.core.world import World
     from marine_pz.envs.parallel import MarineParallelEnv
+    from marine_pz.world import World
 
     out: dict[str, dict[str, float]] = {}
     for name, kwargs in (("default ParallelEnv", {}), ("8-agent ParallelEnv", {"n_agents": 8, "n_movers": 0,
@@ -401,9 +401,9 @@ def _profile_ppo(seconds: float, seed: int) -> dict[str, float]:
     """The split of single-learner PPO iterations of the ``fast`` preset (256 environments × 32 steps)."""
     import dataclasses
 
-    from marine_pz.core.frame_stack import FrameStack
-    from marine_pz.core.world import World
+    from marine_pz.perception.frame_stack import FrameStack
     from marine_pz.rl import ppo
+    from marine_pz.world import World
 
     learner = ppo.PPO(dataclasses.replace(ppo.PRESETS["fast"], seed=seed))
     learner.iteration()  # warm-up

@@ -4,7 +4,7 @@ import numpy as np
 import torch
 
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.grid import GridLayout, build_grids
+from marine_pz.perception.grid import GridLayout, build_grids
 from marine_pz.rl import PPO, save_checkpoint
 
 

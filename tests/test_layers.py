@@ -17,7 +17,7 @@ def loaded_after(statement: str) -> list[str]:
 
 def test_the_core_imports_no_environment_learning_or_plotting_library():
     assert loaded_after("import marine_pz.core") == []
-    assert loaded_after("import marine_pz.core.judge, marine_pz.core.world, marine_pz.scenarios") == []
+    assert loaded_after("import marine_pz.rules, marine_pz.world, marine_pz.scenarios") == []
     assert loaded_after("import marine_pz") == []
 
 
@@ -50,7 +50,7 @@ def imported_modules(package: str) -> set[str]:
 
 
 def test_neither_the_core_nor_the_environment_layer_imports_the_learning_layer():
-    # Policy-steered traffic reaches the world through marine_pz.core.traffic, which the learning layer
+    # Policy-steered traffic reaches the world through marine_pz.world.traffic, which the learning layer
     # implements and plugs in through an entry point: no file of the lower layers names it.
     for package in ("core", "envs"):
         learning = sorted(m for m in imported_modules(package) if m.startswith(("marine_pz.rl", "torch")))

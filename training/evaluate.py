@@ -15,7 +15,7 @@ evaluation seed disjoint from the training seeds. Single mode keeps the paper's 
 ``ship_ship_collision``, ... equal their ``_all`` keys); the paper's exclusion is reported beside them
 (``accuracy_excluding_short``, ...).
 
-The COLREG judge (SPEC §10, ``marine_pz.core.judge``) reports in both modes: ``colreg_compliance`` (every
+The COLREG judge (SPEC §10, ``marine_pz.rules``) reports in both modes: ``colreg_compliance`` (every
 role, stand-on counted), ``compliance_by_role`` (each with its count), ``violations`` (counts by name) and
 ``encounters``. The agents are the judged ships; in single mode the movers are judged only as their targets.
 
@@ -42,8 +42,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import EVAL_SEED
 
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.judge import ROLE_NAMES, VIOLATION_NAMES, compliance_summary
 from marine_pz.eval import GoalSeeker, PolicyController, RandomController, judge_records, run_episodes, summarize
+from marine_pz.rules import ROLE_NAMES, VIOLATION_NAMES, compliance_summary
 
 ROWS = [
     ("accuracy", "accuracy %"),
@@ -243,10 +243,10 @@ def print_shared(row: dict, title: str) -> None:
 
 def evaluate_imazu(args: argparse.Namespace) -> dict:
     """One episode of each Imazu case with the checkpoint's policy as the own ship (``ship_0``)."""
-    from marine_pz.core.world import OUTCOME_NAMES, World
     from marine_pz.envs.parallel import make_world_config
     from marine_pz.rl import load_checkpoint
     from marine_pz.scenarios import IMAZU_CASES, IMAZU_DESCRIPTIONS, imazu
+    from marine_pz.world import OUTCOME_NAMES, World
 
     if args.policy != "checkpoint" or not args.checkpoint:
         raise SystemExit("--suite imazu needs --checkpoint PATH")

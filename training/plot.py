@@ -55,14 +55,14 @@ from matplotlib.figure import Figure
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from marine_pz.core.world import OUTCOME_NAMES
+from marine_pz.world import OUTCOME_NAMES
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from marine_pz.core.config import EnvConfig
-    from marine_pz.core.world import World
     from marine_pz.eval import EpisodeRecords
+    from marine_pz.world import World
 
 FAILURES = [
     ("ship_rate", "ship collision"),
@@ -430,7 +430,7 @@ def cmd_trajectories(args: argparse.Namespace) -> Path:
 def first_classes(world: World, records: EpisodeRecords, agents: range | None = None) -> str:
     """``ship_0 head_on to mover_0; ...``: the COLREG class each agent first saw each other ship under within
     its horizon (environment 0)."""
-    from marine_pz.core.colregs import CLASS_NAMES
+    from marine_pz.perception.colregs import CLASS_NAMES
 
     A, horizon = world.n_agents, world.config.grid.horizon
     seen: dict[tuple[int, int], str] = {}
@@ -451,10 +451,10 @@ def play_scenario(args: argparse.Namespace, name: str, source: Any, controller: 
     when not given. ``policy`` movers are driven by ``--mover-policy``, else by ``--checkpoint``.
     """
     from marine_pz.core.config import EnvConfig
-    from marine_pz.core.scenario import load_scenario
-    from marine_pz.core.world import World
     from marine_pz.eval import run_episodes
     from marine_pz.rl.policy import PolicyMovers
+    from marine_pz.world import World
+    from marine_pz.world.scenario import load_scenario
 
     if controller is None:
         args.density = 0

@@ -1,6 +1,7 @@
-"""The core, numpy and numba kernels: config, dynamics, collision grid, COLREGs, scenarios and the batched world.
+"""The core: the numbers and kernels every layer uses — the config, the ships' dynamics, the numba plumbing and the
+gym-free constants.
 
-Nothing here imports gymnasium, pettingzoo, torch or a plotting library.
+Nothing here imports another layer of marine_pz, nor gymnasium, pettingzoo, torch or a plotting library.
 """
 
 from marine_pz.core.config import (
@@ -9,21 +10,18 @@ from marine_pz.core.config import (
     EnvConfig,
     EpisodeConfig,
     GridConfig,
+    JudgeConfig,
     WorldConfig,
 )
-from marine_pz.core.scenario import Scenario, load_scenario
-from marine_pz.core.world import OUTCOME_NAMES, StepResult, World
+from marine_pz.core.constants import SINGLE_SHIP_ID
 
 __all__ = [
-    "OUTCOME_NAMES",
+    "SINGLE_SHIP_ID",
     "ColregConfig",
     "DynamicsConfig",
     "EnvConfig",
     "EpisodeConfig",
     "GridConfig",
-    "Scenario",
-    "StepResult",
-    "World",
+    "JudgeConfig",
     "WorldConfig",
-    "load_scenario",
 ]

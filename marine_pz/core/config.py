@@ -292,7 +292,7 @@ class EpisodeConfig:
     """Reward at truncation."""
     colreg_penalty: float = 0.0
     """COLREG reward shaping (beyond the paper, which has none): an agent receives ``-colreg_penalty`` for each
-    violation the COLREG judge (SPEC §10, :mod:`marine_pz.core.judge`) charges to it, at the step the
+    violation the COLREG judge (SPEC §10, :mod:`marine_pz.rules`) charges to it, at the step the
     violation becomes certain. 0: the paper's reward, no shaping."""
 
     def __post_init__(self) -> None:
@@ -309,7 +309,7 @@ class EpisodeConfig:
 
 @dataclass(frozen=True)
 class JudgeConfig:
-    """The COLREG judge's numbers (SPEC §10; the definitions are in :mod:`marine_pz.core.judge`).
+    """The COLREG judge's numbers (SPEC §10; the definitions are in :mod:`marine_pz.rules`).
 
     Anchors: the head-on sector of the NTNU COLAV evaluator (13°; MOOS-IvP uses 12°), Rule 13(b)'s 22.5° abaft
     the beam (112.5° from the bow), a 10° alteration as the smallest "starboard turn" (NTNU), the safe distance

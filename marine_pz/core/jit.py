@@ -1,12 +1,13 @@
 """The compiler of the simulator's kernels and the scalar helpers they share.
 
-Every hot path of :mod:`marine_pz.core` (the ships' dynamics and outcomes, the COLREG classes, the collision
-grid, the judge's per-step tracking) is a numba kernel over plain arrays: a loop over environments, ships and
+Every hot path of the package (the ships' dynamics and outcomes, the COLREG classes, the collision grid, the
+judge's per-step tracking) is a numba kernel over plain arrays: a loop over environments, ships and
 points compiled to machine code, one call per step instead of a few hundred numpy calls on arrays of a few dozen
 elements. :func:`kernel` compiles with ``cache=True``: the machine code is written next to the sources (or to
 ``NUMBA_CACHE_DIR``) the first time a kernel runs and loaded from there afterwards. numba checks a cached
-kernel against its own source file only, while a kernel calls kernels of other files; so every kernel's cache
-entry is stamped with the contents of all of :mod:`marine_pz.core`, and an edit anywhere in it recompiles them.
+kernel against its own source file only, while a kernel calls kernels of other files and other folders; so every
+kernel's cache entry is stamped with the contents of every folder that holds kernels (:data:`KERNEL_FOLDERS`:
+core, rules, perception, world), and an edit anywhere in them recompiles them all.
 
 The helpers reproduce numpy's float64 arithmetic operation for operation (``np.deg2rad`` is a product with
 π/180, ``np.mod`` has numpy's sign convention), so the kernels give the same bits as the array code they
@@ -22,10 +23,20 @@ from pathlib import Path
 import numba
 import numpy as np
 
-__all__ = ["DEG", "broadcast", "kernel", "mod360", "wrap180"]
+__all__ = ["DEG", "KERNEL_FOLDERS", "broadcast", "kernel", "kernel_sources", "mod360", "wrap180", "wrap180_array"]
 
-_SOURCES = hashlib.sha256(b"".join(p.read_bytes() for p in sorted(Path(__file__).parent.glob("*.py")))).hexdigest()
-"""The stamp of every kernel's cache entry: the sources of :mod:`marine_pz.core`."""
+KERNEL_FOLDERS = ("core", "rules", "perception", "world")
+"""The folders of the package whose files hold kernels (or the constants they compile in)."""
+
+
+def kernel_sources() -> list[Path]:
+    """Every source file of :data:`KERNEL_FOLDERS`, in a fixed order: what the cache stamp digests."""
+    package = Path(__file__).resolve().parents[1]
+    return [path for folder in KERNEL_FOLDERS for path in sorted((package / folder).glob("*.py"))]
+
+
+_SOURCES = hashlib.sha256(b"".join(path.read_bytes() for path in kernel_sources())).hexdigest()
+"""The stamp of every kernel's cache entry: the sources of every folder that holds kernels."""
 
 DEG = math.pi / 180.0
 """Degrees to radians: ``np.deg2rad(x)`` is ``x * DEG``."""
@@ -60,8 +71,7 @@ def broadcast(*arrays) -> list[np.ndarray]:
 
 @kernel
 def wrap180(angle: float) -> float:
-    """An angle (deg) wrapped to (-180, 180]: ``180 - mod(180 - angle, 360)``, as
-    :func:`marine_pz.core.colregs.wrap180`."""
+    """An angle (deg) wrapped to (-180, 180]: ``180 - mod(180 - angle, 360)``, as :func:`wrap180_array`."""
     return 180.0 - mod360(180.0 - angle)
 
 
@@ -69,3 +79,8 @@ def wrap180(angle: float) -> float:
 def mod360(angle: float) -> float:
     """``np.mod(angle, 360)``, skipping the remainder for an angle already in (0, 360) (the same bits)."""
     return angle if 0.0 < angle < 360.0 else np.mod(angle, 360.0)
+
+
+def wrap180_array(angle: np.ndarray) -> np.ndarray:
+    """Angles (deg) wrapped to (-180, 180]: the array form of :func:`wrap180`, for the code outside the kernels."""
+    return 180.0 - np.mod(180.0 - angle, 360.0)

@@ -12,11 +12,11 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from marine_pz import SINGLE_SHIP_ID
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.frame_stack import FrameStack
-from marine_pz.core.scenario import Scenario
+from marine_pz.core.constants import SINGLE_SHIP_ID
 from marine_pz.envs.parallel import MarineParallelEnv
+from marine_pz.perception.frame_stack import FrameStack
+from marine_pz.world.scenario import Scenario
 
 __all__ = ["SingleShipEnv"]
 
@@ -35,7 +35,7 @@ class SingleShipEnv(gymnasium.Env):
     ## Observation Space
     ``Box(-1, 1, (frame_stack · 208,), float32)``: the last ``frame_stack`` collision grids, oldest first, the
     newest last, zero-padded after a reset (SuperSuit's ``frame_stack_v1`` convention, kept by
-    ``marine_pz.core.frame_stack.FrameStack``). ``frame_stack=4`` gives the paper's 832-value input; with the
+    ``marine_pz.perception.frame_stack.FrameStack``). ``frame_stack=4`` gives the paper's 832-value input; with the
     default 1 the observation is the ParallelEnv's grid itself.
 
     ## Rewards

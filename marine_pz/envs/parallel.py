@@ -10,12 +10,12 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from marine_pz.core.colregs import CLASS_NAMES
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.judge import violation_names
-from marine_pz.core.scenario import Scenario, load_scenario
-from marine_pz.core.traffic import load_traffic
-from marine_pz.core.world import OUTCOME_NAMES, World
+from marine_pz.perception.colregs import CLASS_NAMES
+from marine_pz.rules import violation_names
+from marine_pz.world import OUTCOME_NAMES, World
+from marine_pz.world.scenario import Scenario, load_scenario
+from marine_pz.world.traffic import load_traffic
 
 __all__ = ["MarineParallelEnv", "make_world_config"]
 
@@ -86,7 +86,7 @@ class MarineParallelEnv(ParallelEnv):
     ## Observation Space
     ``Box(-1, 1, (208,), float32)``: the agent's collision grid at this step (stack 4 of them, e.g. with
     SuperSuit's ``frame_stack_v1``, for the paper's 832-value input). Cell ``k`` is the square whose centre
-    is ``marine_pz.core.grid.cell_centers()[k]`` in the ego frame (x to starboard, y ahead, metres):
+    is ``marine_pz.perception.grid.cell_centers()[k]`` in the ego frame (x to starboard, y ahead, metres):
     squares of 15 m, ordered by x (outer) then y (inner), kept when their centre lies inside the 120 m
     horizon. A cell holds the mean of the weights that fall in it, 0 when empty:
 
@@ -105,7 +105,7 @@ class MarineParallelEnv(ParallelEnv):
     Only at the end of an agent's episode: +5 at the goal, -1 for a wall, static-obstacle or ship collision,
     0 at the timeout; 0 on every other step (no reward shaping, paper Eq. 4). Optional COLREG shaping, off by
     default: with ``colreg_penalty > 0`` an agent also receives ``-colreg_penalty`` for each COLREG violation
-    the judge (SPEC §10, ``marine_pz.core.judge``) charges to it, at the step the violation becomes certain;
+    the judge (SPEC §10, ``marine_pz.rules``) charges to it, at the step the violation becomes certain;
     ``infos[agent]["colreg_violations"]`` then lists them as ``(other ship, violation)`` pairs.
 
     ## Starting State
@@ -134,7 +134,7 @@ class MarineParallelEnv(ParallelEnv):
 
     ## Arguments
     ``marine_pz.parallel_env(scenario=None, render_mode=None, **config_fields)``. ``scenario``: a dict or the
-    path of a JSON file (see ``marine_pz.core.scenario``). ``render_mode``: ``"rgb_array"`` or ``"human"``.
+    path of a JSON file (see ``marine_pz.world.scenario``). ``render_mode``: ``"rgb_array"`` or ``"human"``.
     ``mover_policy``: the path of a checkpoint (e.g. ``checkpoints/shared_policy.pt``, or a loaded
     ``marine_pz.rl.Policy``) that steers the movers: COLREG-aware traffic instead of random movers. Each
     policy mover has a goal of its own, given a new one whenever it arrives, and never leaves the world; in a

@@ -19,15 +19,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from marine_pz.core.colregs import CLASS_NAMES
-from marine_pz.core.ego import to_world
+from marine_pz.perception.colregs import CLASS_NAMES
+from marine_pz.perception.ego import to_world
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from marine_pz.core.grid import GridLayout
-    from marine_pz.core.world import World
+    from marine_pz.perception.grid import GridLayout
+    from marine_pz.world import World
 
 __all__ = [
     "AGENT_COLORS",

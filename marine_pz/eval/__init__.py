@@ -1,7 +1,6 @@
 """Evaluation: the paper's protocol (outcome rates), baselines and the COLREG judge (SPEC §10)."""
 
 from marine_pz.core.config import JudgeConfig
-from marine_pz.core.judge import EncounterRecord, compliance_summary, judge_tracks
 from marine_pz.eval.protocol import (
     EpisodeRecords,
     GoalSeeker,
@@ -12,6 +11,7 @@ from marine_pz.eval.protocol import (
     run_episodes,
     summarize,
 )
+from marine_pz.rules import EncounterRecord, compliance_summary, judge_tracks
 
 __all__ = [
     "EncounterRecord",

@@ -1,7 +1,7 @@
 """The COLREG judge (SPEC §10) for the evaluation and for any tracks, and its command line.
 
-The judge itself — the definitions, :class:`~marine_pz.core.judge.JudgeTracker`, :func:`judge_tracks` and
-:func:`compliance_summary` — lives in :mod:`marine_pz.core.judge`, the one implementation the reward uses too.
+The judge itself — the definitions, :class:`~marine_pz.rules.JudgeTracker`, :func:`judge_tracks` and
+:func:`compliance_summary` — lives in :mod:`marine_pz.rules`, the one implementation the reward uses too.
 This module adds the two ways tracks reach it from outside a running world:
 
 - :func:`marine_pz.eval.protocol.judge_records`: the episodes ``run_episodes`` recorded (all worlds of the
@@ -35,9 +35,9 @@ from typing import Any
 
 import numpy as np
 
-from marine_pz.core.colregs import wrap180
 from marine_pz.core.config import JudgeConfig
-from marine_pz.core.judge import ROLE_NAMES, VIOLATION_NAMES, EncounterRecord, compliance_summary, judge_tracks
+from marine_pz.core.jit import wrap180_array as wrap180
+from marine_pz.rules import ROLE_NAMES, VIOLATION_NAMES, EncounterRecord, compliance_summary, judge_tracks
 
 __all__ = ["CSV_COLUMNS", "TracksError", "main", "read_tracks_csv"]
 

@@ -13,10 +13,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from marine_pz.core.colregs import wrap180
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.judge import EncounterRecord, JudgedEncounters, JudgeTracker, encounter_records
-from marine_pz.core.world import OUTCOME_NAMES, World
+from marine_pz.core.jit import wrap180_array as wrap180
+from marine_pz.rules import EncounterRecord, JudgedEncounters, JudgeTracker, encounter_records
+from marine_pz.world import OUTCOME_NAMES, World
 
 __all__ = [
     "Controller",

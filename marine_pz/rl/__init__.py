@@ -1,6 +1,6 @@
 """Learning (torch): one PPO over the rows of the batched core, checkpoints and trained policies."""
 
-from marine_pz.core.frame_stack import FrameStack
+from marine_pz.perception.frame_stack import FrameStack
 from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from marine_pz.rl.policy import Policy, PolicyMovers, load_policy
 from marine_pz.rl.ppo import PPO, PRESETS, SHARED_PRESETS, PPOConfig

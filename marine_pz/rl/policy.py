@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from marine_pz.core.config import ColregConfig, EnvConfig, GridConfig
-from marine_pz.core.frame_stack import FrameStack
+from marine_pz.perception.frame_stack import FrameStack
 from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
 from marine_pz.rl.networks import ActorCritic, sample_actions
 
@@ -129,7 +129,7 @@ class PolicyMovers:
     """Drives the ``policy`` movers of a batched world with a trained policy (COLREG-aware traffic).
 
     Each mover keeps a frame stack of its own grids (:meth:`World.observe_movers`), cleared whenever its
-    environment restarts. It implements :class:`marine_pz.core.traffic.Traffic`: pass it as
+    environment restarts. It implements :class:`marine_pz.world.traffic.Traffic`: pass it as
     ``World(config, traffic=movers)``, and the world resets it and asks it for the movers' actions at every step
     (by hand: :meth:`reset` once with the world, then ``world.step(actions, movers(world))`` in a world without
     traffic).

@@ -26,11 +26,11 @@ import torch
 from torch import nn
 
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.frame_stack import FrameStack
-from marine_pz.core.world import OUTCOME_NAMES, World
+from marine_pz.perception.frame_stack import FrameStack
 from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
 from marine_pz.rl.networks import ActorCritic, sample_actions
 from marine_pz.rl.policy import PolicyMovers
+from marine_pz.world import OUTCOME_NAMES, World
 
 __all__ = ["PPO", "PRESETS", "SHARED_PRESETS", "PPOConfig", "env_config_of"]
 

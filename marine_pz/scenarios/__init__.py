@@ -1,4 +1,4 @@
-"""The scenario suite: explicit initial states in the :mod:`marine_pz.core.scenario` JSON format.
+"""The scenario suite: explicit initial states in the :mod:`marine_pz.world.scenario` JSON format.
 
 Two-ship encounters, one per COLREG class from ``ship_0``'s point of view (every mover keeps a ``constant``
 course, so the encounters are reproducible):

@@ -171,11 +171,11 @@ def imazu(
     overtaken_speed_ratio: float = 0.5,
     margin: float = 20.0,
 ) -> dict[str, Any]:
-    """One case of the Imazu problem set as a scenario dict (the :mod:`marine_pz.core.scenario` format).
+    """One case of the Imazu problem set as a scenario dict (the :mod:`marine_pz.world.scenario` format).
 
     ``ship_0`` is the own ship (an agent heading 000 with a goal); the targets follow as ``constant`` movers, in
     the order of the module's table. Pass the dict to ``marine_pz.parallel_env(scenario=...)`` or
-    :func:`marine_pz.core.scenario.load_scenario` (which checks the own ship's speed against the config's bounds).
+    :func:`marine_pz.world.scenario.load_scenario` (which checks the own ship's speed against the config's bounds).
 
     Args:
         case: the case number, 1 to 22 (:data:`IMAZU_CASES`).

@@ -85,25 +85,3 @@ def test_invalid_dynamics_config():
         DynamicsConfig(speed_min=6.0)
     with pytest.raises(ValueError, match="nomoto_time_constant"):
         DynamicsConfig(nomoto_time_constant=0.0)
-
-
-def test_every_kernel_cache_entry_is_stamped_with_the_sources_of_the_core():
-    # numba checks a cached kernel against its own file only; a kernel calling kernels of other files would run
-    # stale code after an edit there. Each entry carries the digest of every file of marine_pz.core.
-    import hashlib
-    from pathlib import Path
-
-    import marine_pz.core
-    from marine_pz.core import colregs, dynamics, geometry, grid, judge, world
-
-    files = sorted(Path(marine_pz.core.__file__).parent.glob("*.py"))
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in files)).hexdigest()
-    for kernel in (
-        dynamics.move_ships,
-        grid.grid_kernel,
-        colregs.classify_pair,
-        geometry.rules_class,
-        world._observe,
-        judge._judge_step,
-    ):
-        assert kernel._cache._cache_file._source_stamp[1] == digest, kernel

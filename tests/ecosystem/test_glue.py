@@ -12,7 +12,7 @@ import supersuit as ss
 from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 
 import marine_pz
-from marine_pz.core.world import OUTCOME_NAMES
+from marine_pz.world import OUTCOME_NAMES
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "examples"))
 

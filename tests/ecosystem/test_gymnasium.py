@@ -13,8 +13,8 @@ from gymnasium.utils.env_checker import check_env
 from helpers import assert_same
 
 import marine_pz
-from marine_pz.core.frame_stack import FrameStack
 from marine_pz.envs import SingleShipEnv
+from marine_pz.perception.frame_stack import FrameStack
 
 ID = "marine_pz/SingleShip-v0"
 

@@ -12,7 +12,7 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 
 import marine_pz
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.world import World
+from marine_pz.world import World
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -11,8 +11,8 @@ pytest.importorskip("matplotlib")
 
 import marine_pz
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.world import World
 from marine_pz.envs.render import Renderer, draw_grid, draw_world, focus_agent
+from marine_pz.world import World
 
 HEAD_ON = {
     "size": 350.0,

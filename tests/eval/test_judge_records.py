@@ -13,10 +13,10 @@ import pytest
 
 import marine_pz
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.judge import violation_names
-from marine_pz.core.world import World
 from marine_pz.eval import GoalSeeker, judge_records, judge_tracks, run_episodes
 from marine_pz.eval.judge import main, read_tracks_csv
+from marine_pz.rules import violation_names
+from marine_pz.world import World
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -14,8 +14,6 @@ import marine_pz
 import marine_pz.scenarios
 from marine_pz.core.config import EnvConfig
 from marine_pz.core.dynamics import apply_actions
-from marine_pz.core.scenario import load_scenario
-from marine_pz.core.world import World
 from marine_pz.eval import GoalSeeker, run_episodes
 from marine_pz.rl import (
     PPO,
@@ -29,6 +27,8 @@ from marine_pz.rl import (
 )
 from marine_pz.rl.networks import ActorCritic
 from marine_pz.rl.ppo import env_config_of
+from marine_pz.world import World
+from marine_pz.world.scenario import load_scenario
 
 TINY = dataclasses.replace(
     SHARED_PRESETS["fast"], n_envs=6, rollout_steps=24, total_steps=10_000, hidden=(16, 16), torch_threads=1,

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from helpers import grid
 
-from marine_pz.core import colregs
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.grid import GridLayout, build_grids, cell_centers
+from marine_pz.perception import colregs
+from marine_pz.perception.grid import GridLayout, build_grids, cell_centers
 
 D = 0.85
 
@@ -248,7 +248,7 @@ def test_unseen_ships_and_inactive_observers():
 
 
 def test_batched_builder_equals_one_call_per_observer():
-    from marine_pz.core.world import World
+    from marine_pz.world import World
 
     world = World(EnvConfig.from_flat(n_agents=4, n_movers=2), 8, rng=np.random.default_rng(0))
     world.reset()
@@ -292,7 +292,7 @@ def _ego_targets(rows):
 
 def _cone_in_reach(layout, mx, my, vx, vy):
     """(n, 3) bool: ray_in_reach of every target and ray."""
-    from marine_pz.core.grid import ray_in_reach
+    from marine_pz.perception.grid import ray_in_reach
 
     return np.array(
         [[ray_in_reach(*t, ray, layout.constants) for ray in range(3)] for t in zip(mx, my, vx, vy, strict=True)]

@@ -1,8 +1,9 @@
 """The geometry of an encounter (SPEC §10): per (own A, other B) pair, the distance, TCPA, DCPA, the bearings
-β (of B from A's bow) and α (of A from B's bow), the role of A, the risk of collision (Rule 7), and the rules
-reading of the grid's classes built on them. The definitions are in :mod:`marine_pz.core.judge`'s docstring;
-the judge (:class:`marine_pz.core.judge.JudgeTracker`), the fair starts of the world and the rules reading all
-use these kernels. The scalar kernels are the one implementation; the array forms loop over them.
+β (of B from A's bow) and α (of A from B's bow), the role of A and the risk of collision (Rule 7). The
+definitions are in :mod:`marine_pz.rules`'s docstring; the encounter state
+(:mod:`marine_pz.rules.encounters`), the fair starts of the world and the grid's rules reading
+(:mod:`marine_pz.perception.rules_reading`) all use these kernels. The scalar kernels are the one
+implementation; the array forms loop over them.
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from marine_pz.core import colregs
 from marine_pz.core.config import JudgeConfig
 from marine_pz.core.jit import DEG, broadcast, kernel
 from marine_pz.core.jit import wrap180 as wrap180_scalar
@@ -21,26 +21,40 @@ __all__ = [
     "CROSSING",
     "GIVE_WAY",
     "HEAD_ON",
+    "KEEPS_CLEAR",
     "OVERTAKEN",
     "OVERTAKING",
+    "ROLE_NAMES",
+    "ROLE_OF_CODE",
+    "SITUATION_OF_CODE",
+    "STANDS_ON",
     "at_risk",
     "closing",
     "closing_of",
     "closing_quantities",
+    "floats",
     "is_at_risk",
-    "judge_constants",
     "pair_geometry",
     "pair_quantities",
     "pair_step",
     "pair_step_of",
     "role_codes",
     "role_of",
-    "rules_class",
-    "rules_classes",
 ]
 
 # Role codes: 0 no encounter, then the five cases of SPEC §10 in their test order.
 OVERTAKING, OVERTAKEN, HEAD_ON, GIVE_WAY, CROSSING = 1, 2, 3, 4, 5
+
+ROLE_NAMES = ("give_way", "stand_on", "head_on", "overtaking")
+"""The four roles an own ship can have in an encounter."""
+ROLE_OF_CODE = (None, "overtaking", "stand_on", "head_on", "give_way", "stand_on")
+"""The role name of each role code (a ``stand_on`` ship is overtaken or crossed)."""
+SITUATION_OF_CODE = (None, "overtaking", "overtaking", "head_on", "crossing", "crossing")
+"""The situation of each role code."""
+KEEPS_CLEAR = np.array([False, True, False, True, True, False])
+"""The role codes with a duty to keep out of the way (overtaking, head-on, give-way), by code."""
+STANDS_ON = np.array([False, False, True, False, False, True])
+"""The role codes of a stand-on ship (being overtaken, crossing stand-on), by code."""
 
 
 def role_codes(beta: np.ndarray, alpha: np.ndarray, cfg: JudgeConfig) -> np.ndarray:
@@ -101,7 +115,7 @@ def pair_quantities(dx, dy, own_heading, own_speed, other_heading, other_speed) 
     headings (deg, nautical), speeds (m/s). Returns r, TCPA, DCPA (:func:`closing_quantities`), β (bearing of B
     from A's bow), α (of A from B's bow), the cross product e of B's heading with A's offset from B, and whether
     A is ahead of B: :func:`pair_step` over broadcast arrays."""
-    arrays = _floats(dx, dy, own_heading, own_speed, other_heading, other_speed)
+    arrays = floats(dx, dy, own_heading, own_speed, other_heading, other_speed)
     out = np.empty((6, arrays[0].size))
     ahead = np.empty(arrays[0].size, bool)
     bearing = np.degrees(np.arctan2(arrays[0], arrays[1]))
@@ -115,7 +129,7 @@ def pair_quantities(dx, dy, own_heading, own_speed, other_heading, other_speed) 
 def closing_quantities(dx, dy, own_heading, own_speed, other_heading, other_speed) -> dict[str, np.ndarray]:
     """The distance r, TCPA and DCPA of pairs (SPEC §10; arguments as :func:`pair_quantities`): all that
     :func:`at_risk` needs; :func:`closing` over broadcast arrays."""
-    arrays = _floats(dx, dy, own_heading, own_speed, other_heading, other_speed)
+    arrays = floats(dx, dy, own_heading, own_speed, other_heading, other_speed)
     out = np.empty((3, arrays[0].size))
     _closings(*(a.reshape(-1) for a in arrays), out)
     return {k: out[i].reshape(arrays[0].shape) for i, k in enumerate(("r", "tcpa", "dcpa"))}
@@ -171,8 +185,9 @@ def _pair_steps(dx, dy, own_heading, own_speed, other_heading, other_speed, bear
         )
 
 
-def _floats(*arrays) -> list[np.ndarray]:
-    """The arguments as float64 arrays broadcast together (:func:`marine_pz.core.jit.broadcast`)."""
+def floats(*arrays) -> list[np.ndarray]:
+    """The arguments as float64 arrays broadcast together (:func:`marine_pz.core.jit.broadcast`): the inputs of
+    the array forms' loops."""
     return broadcast(*(np.asarray(a, dtype=np.float64) for a in arrays))
 
 
@@ -181,55 +196,3 @@ def _closings(dx, dy, own_heading, own_speed, other_heading, other_speed, out):
     for k in range(dx.size):
         out[0, k], out[1, k], out[2, k] = closing(dx[k], dy[k], own_heading[k], own_speed[k], other_heading[k],
                                                   other_speed[k])  # fmt: skip
-
-
-_CLASS_OF_ROLE = np.array([colregs.NONE, colregs.OVERTAKING, colregs.STAND_ON, colregs.HEAD_ON, colregs.GIVE_WAY,
-                           colregs.STAND_ON], dtype=np.int8)  # fmt: skip
-"""The grid class (``marine_pz.core.colregs`` codes) of each role code, for the rules reading of the grid."""
-
-
-def judge_constants(cfg: JudgeConfig) -> np.ndarray:
-    """The float64 numbers of :func:`rules_class`: encounter range, risk TCPA and DCPA, the head-on sector and
-    the abaft-the-beam angle."""
-    return np.array([cfg.encounter_range, cfg.risk_tcpa, cfg.risk_dcpa, cfg.head_on_sector, cfg.abaft_beam])
-
-
-def rules_classes(dx, dy, own_heading, own_speed, other_heading, other_speed, cfg: JudgeConfig) -> np.ndarray:
-    """The rules reading of the grid's classes (``ColregConfig.colreg_reading="rules"``): each pair's role by
-    this judge's definitions at this step, where the pair is at risk of collision at this step, as a
-    ``marine_pz.core.colregs`` class code (overtaking, stand-on for being overtaken or crossing, head-on,
-    give-way; ``NONE`` where not at risk). Arguments as :func:`pair_quantities`; :func:`rules_class` over
-    broadcast arrays."""
-    arrays = _floats(dx, dy, own_heading, own_speed, other_heading, other_speed)
-    out = np.empty(arrays[0].shape, np.int8)
-    _rules_classes(*(a.reshape(-1) for a in arrays), judge_constants(cfg), out.reshape(-1))
-    return out
-
-
-@kernel
-def rules_class(dx, dy, cos_h, sin_h, own_heading, own_speed, other_heading, other_speed, encounter_range, risk_tcpa,
-                risk_dcpa, head_on_sector, abaft_beam):  # fmt: skip
-    """:func:`rules_classes` of one pair, ``cos_h, sin_h`` the cosine and sine of the own heading, the numbers
-    those of :func:`judge_constants`."""
-    other_rad = other_heading * DEG
-    wx = other_speed * math.sin(other_rad) - own_speed * sin_h
-    wy = other_speed * math.cos(other_rad) - own_speed * cos_h
-    w2 = wx * wx + wy * wy
-    tcpa = -(dx * wx + dy * wy) / w2 if w2 > 1e-9 else 0.0
-    r = math.hypot(dx, dy)
-    dcpa = math.hypot(dx + tcpa * wx, dy + tcpa * wy) if tcpa > 0 else r
-    if not is_at_risk(r, tcpa, dcpa, encounter_range, risk_tcpa, risk_dcpa):
-        return colregs.NONE
-    # The bearing with the compiled arctangent (numpy's may differ in the last bit).
-    bearing_to_b = math.atan2(dx, dy) * (180.0 / math.pi)
-    beta = wrap180_scalar(bearing_to_b - own_heading)
-    alpha = wrap180_scalar(bearing_to_b + 180.0 - other_heading)
-    return _CLASS_OF_ROLE[role_of(beta, alpha, head_on_sector, abaft_beam)]
-
-
-@kernel
-def _rules_classes(dx, dy, own_heading, own_speed, other_heading, other_speed, p, out):
-    for k in range(dx.size):
-        own_rad = own_heading[k] * DEG
-        out[k] = rules_class(dx[k], dy[k], math.cos(own_rad), math.sin(own_rad), own_heading[k], own_speed[k],
-                             other_heading[k], other_speed[k], p[0], p[1], p[2], p[3], p[4])  # fmt: skip

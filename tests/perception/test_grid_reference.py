@@ -4,11 +4,11 @@
 points (the goal or relative goal, the static obstacles, each other ship and the prediction points of its three
 rays, weighted with the COLREG ray decays of SPEC §6), a loop over the cells of Algorithm 1 and a loop over the
 walls; plain Python floats and :mod:`math`, nothing vectorised. The COLREG class of each pair comes from
-:func:`marine_pz.core.colregs.classify` (or, in the rules reading, :func:`marine_pz.core.judge.rules_classes`): the
+:func:`marine_pz.perception.colregs.classify` (or, in the rules reading, :func:`marine_pz.perception.rules_reading.rules_classes`): the
 reference re-implements the grid, not the classifier.
 
-The tests compare it with :func:`marine_pz.core.grid.build_grids`, the vectorised kernel, on many random worlds
-set up in and observed through :class:`marine_pz.core.world.World`, and on hand-picked edge cases.
+The tests compare it with :func:`marine_pz.perception.grid.build_grids`, the vectorised kernel, on many random worlds
+set up in and observed through :class:`marine_pz.world.World`, and on hand-picked edge cases.
 
 The kernel computes its points in float32 (a few 1e-5 m of rounding at these distances), the reference in
 float64: a point within :data:`EDGE_MARGIN` of a square's edge or of the horizon circle, or a cell centre that
@@ -24,11 +24,11 @@ import numpy as np
 import pytest
 from helpers import grid
 
-from marine_pz.core import colregs
 from marine_pz.core.config import EnvConfig, GridConfig
-from marine_pz.core.grid import GridLayout
-from marine_pz.core.judge import rules_classes
-from marine_pz.core.world import World
+from marine_pz.perception import colregs
+from marine_pz.perception.grid import GridLayout
+from marine_pz.perception.rules_reading import rules_classes
+from marine_pz.world import World
 
 ATOL = 1e-6
 """Largest difference allowed between a reference cell and the kernel's (float32) cell."""

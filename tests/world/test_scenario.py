@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import marine_pz
-from marine_pz.core.scenario import load_scenario
+from marine_pz.world.scenario import load_scenario
 
 SCENARIO = {
     "size": 350.0,

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from marine_pz.core.ego import ego_frame, ego_frame32, to_world, world_frame
+from marine_pz.perception.ego import ego_frame, ego_frame32, to_world, world_frame
 
 
 def test_a_ship_heading_east_has_north_on_its_port_side():

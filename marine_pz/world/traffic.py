@@ -1,6 +1,6 @@
 """Traffic steered by a policy: the protocol through which a world's ``policy`` movers get their actions.
 
-A :class:`~marine_pz.core.world.World` built with ``traffic=`` calls it: :meth:`Traffic.reset` when every
+A :class:`~marine_pz.world.World` built with ``traffic=`` calls it: :meth:`Traffic.reset` when every
 environment starts anew, and :meth:`Traffic.__call__` at every step for the ``(E, P)`` actions of its P policy
 movers, which the traffic computes from their grids (``world.observe_movers()``). The world never imports
 what implements it; :class:`marine_pz.rl.PolicyMovers` (a trained policy with a frame stack per mover) does,
@@ -13,18 +13,36 @@ from __future__ import annotations
 
 from importlib.metadata import entry_points
 from os import PathLike
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from marine_pz.core.config import EnvConfig
-    from marine_pz.core.world import World
+from marine_pz.core.config import EnvConfig
 
-__all__ = ["TRAFFIC_ENTRY_POINTS", "Traffic", "load_traffic"]
+__all__ = ["TRAFFIC_ENTRY_POINTS", "Traffic", "TrafficWorld", "load_traffic"]
 
 TRAFFIC_ENTRY_POINTS = "marine_pz.traffic"
 """The entry-point group of the traffic loaders; its ``checkpoint`` entry loads a checkpoint's path."""
+
+
+class TrafficWorld(Protocol):
+    """What a traffic sees of the world that calls it (:class:`marine_pz.world.World` is one): the protocol keeps
+    this module free of the world's own, so that neither imports the other."""
+
+    n_envs: int
+    """E, the environments."""
+    n_policy_movers: int
+    """P, the ``policy`` movers of each environment."""
+    episode: np.ndarray
+    """``(E,)`` int64 resets of each environment so far (a change: that environment started anew)."""
+    mover_config: EnvConfig
+    """The config whose grid the movers see."""
+    rng: np.random.Generator
+    """The world's one random generator."""
+
+    def observe_movers(self) -> np.ndarray:
+        """``(E, P, C)`` float32 collision grids of the policy movers."""
+        ...
 
 
 @runtime_checkable
@@ -36,11 +54,11 @@ class Traffic(Protocol):
         another grid sees that one): the world's ``mover_config``."""
         ...
 
-    def reset(self, world: World) -> None:
+    def reset(self, world: TrafficWorld) -> None:
         """Every environment of ``world`` has started anew: fresh state for every mover."""
         ...
 
-    def __call__(self, world: World) -> np.ndarray:
+    def __call__(self, world: TrafficWorld) -> np.ndarray:
         """The ``(E, P)`` integer actions of the world's P policy movers for the coming step."""
         ...
 

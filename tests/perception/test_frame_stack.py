@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from marine_pz.core.frame_stack import FrameStack
+from marine_pz.perception.frame_stack import FrameStack
 
 
 def test_pushing_some_rows_leaves_the_others_as_they_were():

@@ -1,7 +1,7 @@
 """The ego frame: x to starboard, y ahead, of a ship of nautical heading ψ (clockwise from north).
 
-One transform, used by everything that rotates: the COLREG classes (:mod:`marine_pz.core.colregs`), the grid
-(:mod:`marine_pz.core.grid`) and the renderer (:mod:`marine_pz.envs.render`). A world-frame offset (x east,
+One transform, used by everything that rotates: the COLREG classes (:mod:`marine_pz.perception.colregs`), the grid
+(:mod:`marine_pz.perception.grid`) and the renderer (:mod:`marine_pz.envs.render`). A world-frame offset (x east,
 y north) is, in the ego frame, ``(dx·cos ψ − dy·sin ψ, dx·sin ψ + dy·cos ψ)``: starboard = (cos ψ, −sin ψ),
 ahead = (sin ψ, cos ψ) in the world frame.
 

@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from marine_pz.core import colregs
-from marine_pz.core.colregs import classify
 from marine_pz.core.config import EnvConfig
+from marine_pz.perception import colregs
+from marine_pz.perception.colregs import classify
 
 OWN = {"x": 0.0, "y": 0.0, "heading": 0.0, "speed": 3.0}
 
@@ -178,10 +178,10 @@ def test_classify_names_missing_keys():
 def test_the_rules_reading_draws_the_judge_s_roles_while_at_risk():
     import numpy as np
 
-    from marine_pz.core.colregs import GIVE_WAY, HEAD_ON, NONE, OVERTAKING, STAND_ON
     from marine_pz.core.config import EnvConfig, JudgeConfig
-    from marine_pz.core.grid import GridLayout
-    from marine_pz.core.judge import rules_classes
+    from marine_pz.perception.colregs import GIVE_WAY, HEAD_ON, NONE, OVERTAKING, STAND_ON
+    from marine_pz.perception.grid import GridLayout
+    from marine_pz.perception.rules_reading import rules_classes
 
     cfg = JudgeConfig()
 
@@ -208,7 +208,7 @@ def test_a_world_in_the_rules_reading_reports_and_draws_those_classes():
     import numpy as np
 
     import marine_pz
-    from marine_pz.core.colregs import CLASS_NAMES
+    from marine_pz.perception.colregs import CLASS_NAMES
 
     ships = [{"role": "agent", "x": 175, "y": 100, "heading": 0, "speed": 3, "goal": [175, 330]},
              {"role": "mover", "behavior": "constant", "x": 130, "y": 145, "heading": 90, "speed": 3}]  # fmt: skip
@@ -231,7 +231,7 @@ def test_the_distance_comparisons_decide_as_the_hypot_does():
     # the reference: Python's math.hypot rounds differently in the last bit).
     import numpy as np
 
-    from marine_pz.core.colregs import _exceeds
+    from marine_pz.perception.colregs import _exceeds
 
     rng = np.random.default_rng(0)
     ex, ey = rng.uniform(-300, 300, 20_000), rng.uniform(-300, 300, 20_000)

@@ -17,7 +17,7 @@ Classes, tested in this order:
    (the target inside the own stern sector and faster);
 5. ``None``: no risk.
 
-Only ``head_on`` and ``give_way`` change the grid's weights (see :mod:`marine_pz.core.grid`).
+Only ``head_on`` and ``give_way`` change the grid's weights (see :mod:`marine_pz.perception.grid`).
 :func:`classify_pair` is the one implementation (a compiled kernel), :func:`classify_batch` its broadcasting
 array form and :func:`classify` the form for one pair of mappings.
 """
@@ -30,9 +30,9 @@ from collections.abc import Mapping
 import numpy as np
 
 from marine_pz.core.config import ColregConfig, EnvConfig
-from marine_pz.core.ego import ego_frame
 from marine_pz.core.jit import DEG, broadcast, kernel
 from marine_pz.core.jit import wrap180 as wrap180_scalar
+from marine_pz.perception.ego import ego_frame
 
 __all__ = [
     "CLASS_NAMES",
@@ -45,7 +45,6 @@ __all__ = [
     "classify_batch",
     "classify_pair",
     "thresholds",
-    "wrap180",
 ]
 
 NONE, HEAD_ON, OVERTAKING, GIVE_WAY, STAND_ON = 0, 1, 2, 3, 4
@@ -55,11 +54,6 @@ CLASS_NAMES: tuple[str | None, ...] = (None, "head_on", "overtaking", "give_way"
 _EPS = 1e-9
 _ANGLE_TOL = 1e-6  # deg
 _NEG_SIN_TOL = -math.sin(math.radians(_ANGLE_TOL))
-
-
-def wrap180(angle: np.ndarray) -> np.ndarray:
-    """Wrap angles (deg) to (-180, 180] (the array form of :func:`marine_pz.core.jit.wrap180`)."""
-    return 180.0 - np.mod(180.0 - angle, 360.0)
 
 
 def classify_batch(

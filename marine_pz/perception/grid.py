@@ -22,9 +22,9 @@ Every observed item contributes weighted points; a cell's value is the mean of t
 static obstacles, ships), the prediction points of each ray that can reach the horizon (:func:`ray_in_reach`; in
 the paper world most cannot), the walls (only for an observer within a horizon of an edge),
 and the means (:func:`_cone`, :func:`_walls` and :func:`_means` are kernels of their own). :func:`build_grids`
-runs it over arrays of observers, :class:`marine_pz.core.world.World` over its ships, with their COLREG classes.
+runs it over arrays of observers, :class:`marine_pz.world.World` over its ships, with their COLREG classes.
 Points are binned in float32, as a policy's float32 input would round them: a point's ego coordinates are the
-float32 rounding of the rotation (:func:`marine_pz.core.ego.ego_frame32`), its prediction points the fused
+float32 rounding of the rotation (:func:`marine_pz.perception.ego.ego_frame32`), its prediction points the fused
 multiply-adds of ``m + t·v`` (the float32 matrix product of the array code this kernel replaced, bit for bit).
 A cell's total is Σ(w + T), T a power of two above twice the points one observer can get, added in the array
 code's order, and its count the rounded multiple of T: the same means, bit for bit.
@@ -37,10 +37,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from marine_pz.core import colregs as colreg_codes
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.ego import ego_frame32
 from marine_pz.core.jit import DEG, kernel
+from marine_pz.perception import colregs as colreg_codes
+from marine_pz.perception.ego import ego_frame32
 
 __all__ = ["GridLayout", "build_grids", "cell_centers", "grid_kernel", "ray_in_reach"]
 
@@ -398,7 +398,7 @@ def build_grids(
             or ``(E, M)`` when all observers look at the same ships.
         ship_visible: ``(E, A, M)`` bool, which targets each observer sees (False for itself and for ships
             that have left the world).
-        ship_class: ``(E, A, M)`` int8 COLREG codes of each pair (see :mod:`marine_pz.core.colregs`).
+        ship_class: ``(E, A, M)`` int8 COLREG codes of each pair (see :mod:`marine_pz.perception.colregs`).
         observer_active: ``(E, A)`` bool; inactive observers get an all-zero grid. All active if None.
 
     Returns:

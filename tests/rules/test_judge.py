@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from marine_pz.core.config import EnvConfig, JudgeConfig
-from marine_pz.core.judge import JudgeTracker, compliance_summary, judge_tracks, violation_names
+from marine_pz.rules import JudgeTracker, compliance_summary, judge_tracks, violation_names
 
 
 def path(x: float, y: float, heading, speed, steps: int | None = None) -> np.ndarray:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from marine_pz.core.config import EnvConfig
-from marine_pz.core.world import OUTCOME_NAMES, World
+from marine_pz.world import OUTCOME_NAMES, World
 
 KEEP = 0
 
@@ -319,7 +319,7 @@ def test_a_pickled_world_continues_identically():
 
 
 def test_classes_and_horizon_flags_of_every_agent_and_ship_pair():
-    from marine_pz.core.colregs import CLASS_NAMES, classify
+    from marine_pz.perception.colregs import CLASS_NAMES, classify
 
     w = world(n_agents=3, n_movers=1, n_static=0)
     ships = [(175, 100, 0, 3), (175, 200, 180, 3), (250, 150, 270, 2), (175, 330, 90, 2)]  # 3 agents, 1 mover
@@ -370,7 +370,7 @@ def test_the_last_agent_left_sees_its_world_and_no_ship():
 
 def unfair_pairs(world) -> np.ndarray:
     """(E,) number of (agent, other moving ship) pairs at risk of collision (SPEC §10) or within 52 m."""
-    from marine_pz.core.judge import at_risk, pair_geometry
+    from marine_pz.rules import at_risk, pair_geometry
 
     A = world.n_agents
     g = pair_geometry(np.stack([world.x, world.y, world.heading, world.speed], axis=-1), A)
@@ -417,7 +417,7 @@ def test_fair_starts_for_respawned_ships_and_never_for_the_single_learner():
 
 def _only_old_pairs(world, fresh: np.ndarray) -> bool:
     """The unfair pairs involve no respawned agent (two ships already at sea may meet at risk, of course)."""
-    from marine_pz.core.judge import at_risk, pair_geometry
+    from marine_pz.rules import at_risk, pair_geometry
 
     A = world.n_agents
     g = pair_geometry(np.stack([world.x, world.y, world.heading, world.speed], axis=-1), A)
@@ -474,7 +474,7 @@ def test_traffic_needs_policy_movers_and_the_protocol():
 
 
 def test_load_traffic_passes_a_traffic_through():
-    from marine_pz.core.traffic import load_traffic
+    from marine_pz.world.traffic import load_traffic
 
     traffic = CountingTraffic()
     assert load_traffic(traffic) is traffic

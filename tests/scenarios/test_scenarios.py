@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import marine_pz
-from marine_pz.core.scenario import load_scenario
 from marine_pz.scenarios import SCENARIO_DIR, list_scenarios, scenario_path
+from marine_pz.world.scenario import load_scenario
 
 NAMED = {
     "head_on": "head_on",

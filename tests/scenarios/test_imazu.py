@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import marine_pz
-from marine_pz.core.scenario import load_scenario
-from marine_pz.core.world import OUTCOME_NAMES, World
 from marine_pz.envs.parallel import make_world_config
 from marine_pz.scenarios import IMAZU_CASES, IMAZU_DESCRIPTIONS, imazu
+from marine_pz.world import OUTCOME_NAMES, World
+from marine_pz.world.scenario import load_scenario
 
 HORIZON = 120.0  # m, the default observation horizon
 SHIP = OUTCOME_NAMES.index("ship")
