@@ -16,7 +16,6 @@ __version__ = "0.1.0"
 __all__ = ["SINGLE_SHIP_ID", "EnvConfig", "Scenario", "__version__", "env", "load_scenario", "parallel_env"]
 
 
-
 def _register(gymnasium) -> None:
     """Register the id by its entry point only (the env module is imported when an env is made); importing
     marine_pz twice, or reloading it, does not register it twice."""

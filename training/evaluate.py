@@ -31,18 +31,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import EVAL_SEED
-
 from marine_pz.core.config import EnvConfig
-from marine_pz.eval import GoalSeeker, PolicyController, RandomController, judge_records, run_episodes, summarize
+from marine_pz.eval import (
+    EVAL_SEED,
+    GoalSeeker,
+    PolicyController,
+    RandomController,
+    judge_records,
+    run_episodes,
+    summarize,
+)
 from marine_pz.rules import ROLE_NAMES, VIOLATION_NAMES, compliance_summary
 
 ROWS = [

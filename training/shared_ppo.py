@@ -15,14 +15,12 @@ checkpoints in ``--out`` as for ``single_agent.py``.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import evaluate_now, parse_config, print_config, train
-
-from marine_pz.rl.ppo import SHARED_PRESETS
+from marine_pz.eval.periodic import periodic_evaluation
+from marine_pz.rl.cli import parse_config
+from marine_pz.rl.config import SHARED_PRESETS
+from marine_pz.rl.train import print_config, train
 
 
 def main(argv: list[str] | None = None) -> Path:
@@ -34,7 +32,7 @@ def main(argv: list[str] | None = None) -> Path:
             "--eval-density is single_agent.py's: the shared trainer's periodic evaluation plays its training world"
         )
     print_config(cfg, preset)
-    return train(cfg, evaluate=lambda ppo: evaluate_now(ppo, None, cfg.eval_episodes, compliance=True))
+    return train(cfg, evaluate=periodic_evaluation(cfg, shared=True))
 
 
 if __name__ == "__main__":

@@ -11,14 +11,12 @@ checkpoints every few minutes, at the end and on Ctrl-C.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from common import parse_config, print_config, train
-
-from marine_pz.rl.ppo import PRESETS
+from marine_pz.eval.periodic import periodic_evaluation
+from marine_pz.rl.cli import parse_config
+from marine_pz.rl.config import PRESETS
+from marine_pz.rl.train import print_config, train
 
 
 def main(argv: list[str] | None = None) -> Path:
@@ -26,7 +24,7 @@ def main(argv: list[str] | None = None) -> Path:
     if cfg.n_agents != 1:
         raise SystemExit("single_agent.py trains one learner; use training/shared_ppo.py for several agents")
     print_config(cfg, preset)
-    return train(cfg)
+    return train(cfg, evaluate=periodic_evaluation(cfg, shared=False))
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from marine_pz.core.config import JudgeConfig
 from marine_pz.eval.protocol import (
+    EVAL_SEED,
     EpisodeRecords,
     GoalSeeker,
     PolicyController,
@@ -14,6 +15,7 @@ from marine_pz.eval.protocol import (
 from marine_pz.rules import EncounterRecord, compliance_summary, judge_tracks
 
 __all__ = [
+    "EVAL_SEED",
     "EncounterRecord",
     "EpisodeRecords",
     "GoalSeeker",

@@ -19,6 +19,7 @@ from marine_pz.rules import EncounterRecord, JudgedEncounters, JudgeTracker, enc
 from marine_pz.world import OUTCOME_NAMES, World
 
 __all__ = [
+    "EVAL_SEED",
     "Controller",
     "EpisodeRecords",
     "GoalSeeker",
@@ -31,6 +32,8 @@ __all__ = [
 ]
 
 GOAL, WALL, STATIC, SHIP, TIMEOUT = (OUTCOME_NAMES.index(n) for n in ("goal", "wall", "static", "ship", "timeout"))
+EVAL_SEED = 2023
+"""Fixed evaluation seed (evaluation worlds draw from [EVAL_SEED, 1], training worlds from [seed, 0])."""
 
 
 class Controller(Protocol):
@@ -113,7 +116,7 @@ class EpisodeRecords:
     """Per step, the (E, A, N) COLREG codes, when recorded."""
 
 
-def evaluation_world(config: EnvConfig, episodes: int = 500, seed: int = 2023, movers=None) -> World:
+def evaluation_world(config: EnvConfig, episodes: int = 500, seed: int = EVAL_SEED, movers=None) -> World:
     """The reset world of an evaluation: ``episodes`` environments drawn from the evaluation stream
     ``[seed, 1]`` (the one :func:`run_episodes` plays when given no world); with ``movers`` (a
     :class:`marine_pz.rl.PolicyMovers`, the world's ``traffic``), its policy movers see the grid their policy
@@ -127,7 +130,7 @@ def run_episodes(
     config: EnvConfig,
     controller: Controller,
     episodes: int = 500,
-    seed: int = 2023,
+    seed: int = EVAL_SEED,
     record: bool = False,
     world: World | None = None,
     movers=None,

@@ -20,7 +20,7 @@ __all__ = ["judge_constants", "rules_class", "rules_classes"]
 
 _CLASS_OF_ROLE = np.array([colregs.NONE, colregs.OVERTAKING, colregs.STAND_ON, colregs.HEAD_ON, colregs.GIVE_WAY,
                            colregs.STAND_ON], dtype=np.int8)  # fmt: skip
-"""The grid class (``marine_pz.core.colregs`` codes) of each role code, for the rules reading of the grid."""
+"""The grid class (``marine_pz.perception.colregs`` codes) of each role code, for the rules reading of the grid."""
 
 
 def judge_constants(cfg: JudgeConfig) -> np.ndarray:
@@ -32,7 +32,7 @@ def judge_constants(cfg: JudgeConfig) -> np.ndarray:
 def rules_classes(dx, dy, own_heading, own_speed, other_heading, other_speed, cfg: JudgeConfig) -> np.ndarray:
     """The rules reading of the grid's classes (``ColregConfig.colreg_reading="rules"``): each pair's role by
     this judge's definitions at this step, where the pair is at risk of collision at this step, as a
-    ``marine_pz.core.colregs`` class code (overtaking, stand-on for being overtaken or crossing, head-on,
+    ``marine_pz.perception.colregs`` class code (overtaking, stand-on for being overtaken or crossing, head-on,
     give-way; ``NONE`` where not at risk). Arguments as :func:`pair_quantities`; :func:`rules_class` over
     broadcast arrays."""
     arrays = floats(dx, dy, own_heading, own_speed, other_heading, other_speed)

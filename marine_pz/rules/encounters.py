@@ -310,4 +310,3 @@ def track_step(e, j, n, s, R, p, ring_r, ring_beta, ring_tcpa, ring_dcpa, min_r,
         min_r[e, j, n], k_cpa[e, j, n], beta_cpa[e, j, n] = r, s, ring_beta[c, e, j, n]
     if ring_tcpa[c, e, j, n] <= p[RELEASE_TCPA] and ring_dcpa[c, e, j, n] < p[RELEASE_DCPA]:
         k_rel[e, j, n] = min(k_rel[e, j, n], s)
-

@@ -16,6 +16,7 @@ from marine_pz.rules.verdicts import VIOLATION_NAMES, violation_names
 
 __all__ = ["EncounterRecord", "compliance_summary", "encounter_records", "judge_tracks"]
 
+
 @dataclass(frozen=True)
 class EncounterRecord:
     """One judged encounter, from the own ship's point of view (steps index the tracks' rows)."""

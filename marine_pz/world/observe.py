@@ -144,4 +144,3 @@ def _observe(x, y, heading, speed, trig, cols, others, goal_x, goal_y, static_x,
                 in_horizon[e, o, k] = vis and keep[e, o] and dx * dx + dy * dy <= horizon2
     grid_kernel(grids, x, y, heading, cols, ocos, osin, goal_x, goal_y, static_x, static_y, x, y, heading, speed,
                 others, seen, cls, active, T, p, lookup, centers, basis, weights)  # fmt: skip
-

@@ -114,4 +114,3 @@ def outcomes(x, y, static_x, static_y, goal_x, goal_y, alive, moving, steps, p, 
             still[e, a] = alive[e, a] and code == RUNNING
             left = left or still[e, a]
         env_done[e] = not left
-

@@ -257,4 +257,3 @@ def place_spawns(rows, x, y, gx, gy, sx, sy, heading, agent_speed, mover_speed, 
             world_gx[e, j], world_gy[e, j] = gx[i, j], gy[i, j]
         for k in range(sx.shape[1]):
             world_sx[e, k], world_sy[e, k] = sx[i, k], sy[i, k]
-

@@ -236,7 +236,6 @@ class World(Spawning, Observing):
         if self.traffic is not None and env_mask is None:  # (a restart of some environments: the traffic sees
             self.traffic.reset(self)  # their episode counters change)
 
-
     # ------------------------------------------------------------------ stepping
     def step(self, actions: np.ndarray, mover_actions: np.ndarray | None = None) -> StepResult:
         """Advance every environment by one step.

@@ -4,8 +4,8 @@
 points (the goal or relative goal, the static obstacles, each other ship and the prediction points of its three
 rays, weighted with the COLREG ray decays of SPEC §6), a loop over the cells of Algorithm 1 and a loop over the
 walls; plain Python floats and :mod:`math`, nothing vectorised. The COLREG class of each pair comes from
-:func:`marine_pz.perception.colregs.classify` (or, in the rules reading, :func:`marine_pz.perception.rules_reading.rules_classes`): the
-reference re-implements the grid, not the classifier.
+:func:`marine_pz.perception.colregs.classify` (or, in the rules reading,
+:func:`marine_pz.perception.rules_reading.rules_classes`): the reference re-implements the grid, not the classifier.
 
 The tests compare it with :func:`marine_pz.perception.grid.build_grids`, the vectorised kernel, on many random worlds
 set up in and observed through :class:`marine_pz.world.World`, and on hand-picked edge cases.

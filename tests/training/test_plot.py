@@ -1,4 +1,7 @@
-"""training/plot.py: the training-curve (Fig. 7) and trajectory (Fig. 8) figures, run as the CLI would run them."""
+"""training/plot.py: the training-curve (Fig. 7) and trajectory (Fig. 8) figures, run as the CLI would run them.
+
+The figure code itself (``marine_pz.eval.curves``, ``marine_pz.eval.figures``): tests/eval/test_figures.py.
+"""
 
 from __future__ import annotations
 
@@ -15,12 +18,12 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
+from marine_pz.eval.figures import play_scenario, write_scenarios
+from marine_pz.rl.train import CSV_FIELDS
+
 ROOT = Path(__file__).resolve().parents[2]
 TRAINING = ROOT / "training"
 PLOT = TRAINING / "plot.py"
-sys.path.insert(0, str(TRAINING))
-
-from common import CSV_FIELDS  # noqa: E402
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -116,38 +119,6 @@ def test_curve_on_a_foreign_csv_says_which_columns_it_expects(tmp_path: Path):
     assert "none of the expected columns" in result.stderr and "goal_rate" in result.stderr
 
 
-def test_rolling_mean_weights_updates_by_their_episodes():
-    plot = load_plot_module()
-    values = np.array([0.0, 100.0, np.nan, 50.0])
-    weights = np.array([100.0, 300.0, 0.0, 100.0])
-    smoothed = plot.rolling_mean(values, weights, window=400)
-    np.testing.assert_allclose(smoothed[:2], [0.0, 75.0])  # (0·100 + 100·300) / 400
-    assert smoothed[2] == pytest.approx(75.0)  # an update without episodes adds nothing
-    assert smoothed[3] == pytest.approx((100 * 300 + 50 * 100) / 400)  # the first update has left the window
-    np.testing.assert_array_equal(plot.rolling_mean(values, weights, window=0), values)
-    cumulative = {"episodes": np.array([100.0, 400.0, 400.0, 500.0])}
-    np.testing.assert_array_equal(plot.batch_episodes(cumulative), weights)
-
-
-def test_rebuilt_grid_is_the_grid_the_controller_saw():
-    plot = load_plot_module()
-    from marine_pz.core.config import EnvConfig
-    from marine_pz.eval import GoalSeeker
-
-    class Recording(GoalSeeker):
-        def reset(self, world):
-            self.grids = []
-
-        def actions(self, world, grids):
-            self.grids.append(grids.copy())
-            return super().actions(world, grids)
-
-    controller = Recording()
-    world, records = plot.play(EnvConfig.from_flat(n_movers=3, n_static=3), controller, 2, 7)
-    for t in (0, 5, len(controller.grids) - 1):
-        np.testing.assert_array_equal(plot.set_recorded_state(world, records, t), controller.grids[t])
-
-
 def test_trajectories_of_the_goal_seeker(tmp_path: Path):
     out = tmp_path / "traj" / "goal_seeker.png"
     result = run_plot("trajectories", "--policy", "goal_seeker", "--episodes", "1", "--out", str(out))
@@ -214,7 +185,9 @@ def test_scenarios_with_policy_movers_and_unknown_names(tiny_checkpoint: Path, t
     source["ships"][1].update(behavior="policy", goal=[175.0, 20.0])
     args = module.build_parser().parse_args(["scenarios", "--policy", "goal_seeker", "--mover-policy",
                                              str(tiny_checkpoint), "--out-dir", str(tmp_path)])  # fmt: skip
-    world, records = module.play_scenario(args, "head_on_policy", source)
+    assert args.func is write_scenarios
+    world, records = play_scenario("head_on_policy", source, checkpoint=args.checkpoint, policy=args.policy,
+                                   mover_policy=args.mover_policy, seed=args.seed)  # fmt: skip
     assert world.n_policy_movers == 1 and len(records.trajectories) > 2
 
 

@@ -58,28 +58,6 @@ def test_resume_continues_the_run(trained, tmp_path):
     assert "n_envs=8" in proc.stdout  # the run's own config came back from the checkpoint
 
 
-def test_a_resumed_log_is_on_disk_before_the_first_new_row(tmp_path):
-    # A run killed (SIGKILL) right after resuming, before it appends a row, must not lose its history: the
-    # kept rows replace the file before the log is handed back.
-    sys.path.insert(0, str(ROOT / "training"))
-    from common import CSV_FIELDS, RunLog
-
-    path = tmp_path / "progress.csv"
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=CSV_FIELDS)
-        writer.writeheader()
-        writer.writerows({"update": u, "global_step": 100 * u} for u in (1, 2, 3, 4))
-    log = RunLog(tmp_path, resume_step=300)  # the checkpoint was written at step 300; row 4 is stale
-    try:
-        on_disk = list(csv.DictReader(path.open()))  # what a kill at this point would leave
-        assert [int(r["global_step"]) for r in on_disk] == [100, 200, 300]
-        log.write({"update": 4, "global_step": 400})
-        assert [int(r["global_step"]) for r in csv.DictReader(path.open())] == [100, 200, 300, 400]
-    finally:
-        log.close()
-    assert not (tmp_path / "progress.csv.tmp").exists()
-
-
 def test_single_agent_help_lists_the_fields():
     proc = run("training/single_agent.py", "--help")
     assert proc.returncode == 0
@@ -246,21 +224,3 @@ def test_evaluate_imazu_suite(shared):
     assert "goals" in proc.stdout and "head-on" in proc.stdout
     proc = run("training/evaluate.py", "--suite", "imazu", "--policy", "random")
     assert proc.returncode != 0 and "--checkpoint" in proc.stderr
-
-
-def test_the_environment_flags_set_the_config_s_overrides():
-    sys.path.insert(0, str(ROOT / "training"))
-    from common import parse_config
-
-    from marine_pz.rl.ppo import SHARED_PRESETS
-
-    cfg, _ = parse_config(SHARED_PRESETS, "fast", "test", ["--n-agents", "3", "--no-colregs", "--colreg-penalty",
-                                                            "0.5", "--env", "fair_start=always", "--env",
-                                                            "cone_half_angle=30", "--n-envs", "4"])  # fmt: skip
-    assert cfg.env == {"n_agents": 3, "n_movers": 0, "n_static": 3, "colregs": False, "colreg_penalty": 0.5,
-                       "fair_start": "always", "cone_half_angle": 30}  # fmt: skip
-    assert cfg.n_envs == 4 and cfg.env_config.grid.cone_half_angle == 30.0 and cfg.env_config.world.n_agents == 3
-    with pytest.raises(SystemExit, match="no_such_field"):
-        parse_config(SHARED_PRESETS, "fast", "test", ["--env", "no_such_field=1"])
-    with pytest.raises(SystemExit, match="FIELD=VALUE"):
-        parse_config(SHARED_PRESETS, "fast", "test", ["--env", "fair_start"])

@@ -1,19 +1,21 @@
-"""What the training scripts share: the preset-aware CLI, logging, periodic evaluation and checkpoints.
+"""A PPO training run: the loop, its log and its checkpoints (what ``training/single_agent.py`` and
+``training/shared_ppo.py`` run).
 
 A run writes into ``cfg.out``: ``progress.csv`` (one row per update), TensorBoard events, ``latest.pt``
 (rewritten atomically every ``checkpoint_every_s`` seconds, at the end and on Ctrl-C) and, when the run
-finishes, ``final.pt``.
+finishes, ``final.pt``. The periodic evaluation is the caller's: :func:`train` takes it as a callback (the
+evaluation layer builds the trainers' own), so that learning never imports the evaluation.
+
+tqdm and TensorBoard are imported only when a run starts.
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import math
 import os
 import signal
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -22,8 +24,7 @@ from typing import Any
 from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from marine_pz.rl.ppo import PPO, PPOConfig
 
-EVAL_SEED = 2023
-"""Fixed evaluation seed (evaluation worlds draw from [EVAL_SEED, 1], training worlds from [seed, 0])."""
+__all__ = ["CSV_FIELDS", "Evaluation", "RunLog", "config_from_checkpoint", "print_config", "train"]
 
 CSV_FIELDS = [
     "update", "global_step", "episodes", "wall_time_s", "steps_per_s",
@@ -32,95 +33,18 @@ CSV_FIELDS = [
     "eval_accuracy", "eval_ship_collision", "eval_static_collision", "eval_wall_collision", "eval_timeout",
     "eval_mean_steps", "eval_colreg_compliance",
 ]  # fmt: skip
+"""The columns of ``progress.csv``, in order (the periodic evaluation's figures prefixed ``eval_``)."""
 
-
-ENV_FLAGS = (
-    ("--n-agents", "n_agents", int, "Learning ships per environment (1: the paper's single learner)."),
-    ("--n-movers", "n_movers", int, "Random movers per environment (default: the density)."),
-    ("--n-static", "n_static", int, "Static obstacles per environment (default: the density)."),
-    ("--colreg-reading", "colreg_reading", str, 'The classes the grid encodes: "paper" (SPEC §6) or "rules" (the '
-     "COLREG judge's roles of SPEC §10 while at risk of collision)."),
-    ("--colreg-penalty", "colreg_penalty", float, "COLREG reward shaping: reward -colreg_penalty for each violation "
-     "the judge (SPEC §10) charges, at the step it becomes certain; 0: the paper's reward."),
-)  # fmt: skip
-"""The trainers' flags for the environment overrides (``PPOConfig.env``): flag, field, type, help."""
-
-
-def _env_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(add_help=False)
-    for flag, name, kind, text in ENV_FLAGS:
-        parser.add_argument(flag, dest=name, type=kind, default=None, help=text, metavar=kind.__name__.upper())
-    parser.add_argument("--colregs", dest="colregs", action="store_true", default=None,
-                        help="Encode the COLREGs in the grid (the default).")  # fmt: skip
-    parser.add_argument("--no-colregs", dest="colregs", action="store_false", help="Do not encode them.")
-    parser.add_argument(
-        "--env",
-        dest="env",
-        action="append",
-        default=[],
-        metavar="FIELD=VALUE",
-        help="Any other environment config field (repeatable), e.g. --env fair_start=always.",
-    )
-    return parser
-
-
-def _env_value(text: str) -> Any:
-    """A ``--env`` value: a number, true/false, none, or the string itself."""
-    lowered = text.strip().lower()
-    if lowered in ("true", "false"):
-        return lowered == "true"
-    if lowered in ("none", "null"):
-        return None
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text
-
-
-def parse_config(presets: dict[str, PPOConfig], default: str, description: str, argv: list[str] | None = None):
-    """``--preset NAME`` picks a preset; every other flag (one per :class:`PPOConfig` field, and the
-    environment's :data:`ENV_FLAGS` and ``--env FIELD=VALUE``) overrides it.
-
-    With ``--resume PATH`` the run's own config is read from the checkpoint first, so that the resumed run
-    continues exactly; flags given alongside still override it (``--total-steps`` to extend a run).
-    """
-    import tyro
-
-    argv = sys.argv[1:] if argv is None else argv
-    pre = argparse.ArgumentParser(add_help=False)
-    pre.add_argument("--preset", choices=sorted(presets), default=None)
-    pre.add_argument("--resume", default=None)
-    known, rest = pre.parse_known_args(argv)
-    if known.resume and known.preset is not None:
-        raise SystemExit("--preset does not apply with --resume: the run's config comes from its checkpoint")
-    known.preset = default if known.preset is None else known.preset
-    base = presets[known.preset]
-    if known.resume:
-        base = config_from_checkpoint(known.resume)
-        rest = [*rest, "--resume", known.resume]
-    env_parser = _env_parser()
-    env_args, rest = env_parser.parse_known_args(rest)
-    overrides = {k: v for k, v in vars(env_args).items() if k != "env" and v is not None}
-    for item in env_args.env:
-        name, sep, value = item.partition("=")
-        if not sep or not name:
-            raise SystemExit(f"--env takes FIELD=VALUE, got {item!r}")
-        overrides[name.strip()] = _env_value(value)
-    if overrides:
-        try:
-            base = dataclasses.replace(base, env={**base.env, **overrides})
-        except (TypeError, ValueError) as err:
-            raise SystemExit(f"bad environment override: {err}") from None
-    env_help = env_parser.format_help().split("options:", 1)[-1].rstrip()
-    description += f"\n\nPresets: {', '.join(sorted(presets))} (--preset NAME, default {default})."
-    description += f"\n\nThe environment (PPOConfig.env, over the density's world):{env_help}"
-    return tyro.cli(PPOConfig, default=base, args=rest, description=description), known.preset
+Evaluation = Callable[[PPO], dict[str, float]]
+"""A periodic evaluation: the learner in, its figures out (logged with an ``eval_`` prefix)."""
 
 
 def config_from_checkpoint(path: str) -> PPOConfig:
-    """The :class:`PPOConfig` a checkpoint was trained with."""
+    """The :class:`PPOConfig` a checkpoint was trained with.
+
+    Raises:
+        SystemExit: the checkpoint's config names a field this version does not know.
+    """
     try:
         return PPOConfig.from_dict(load_checkpoint(path)["config"])
     except ValueError as err:
@@ -159,6 +83,7 @@ class RunLog:
         self._tb = SummaryWriter(str(out / "tb"), purge_step=purge)
 
     def write(self, row: dict[str, Any]) -> None:
+        """Append one update's row to the CSV (None and NaN as empty cells) and its numbers to TensorBoard."""
         self._csv.writerow({k: ("" if v is None or (isinstance(v, float) and math.isnan(v)) else v)
                             for k, v in row.items()})  # fmt: skip
         self._file.flush()
@@ -169,37 +94,22 @@ class RunLog:
         self._tb.flush()
 
     def close(self) -> None:
+        """Close the CSV file and the TensorBoard writer."""
         self._file.close()
         self._tb.close()
 
 
-def evaluate_now(ppo: PPO, density: int | None, episodes: int, compliance: bool = False) -> dict[str, float]:
-    """A deterministic evaluation of the current policy (the paper's protocol).
+def train(cfg: PPOConfig, evaluate: Evaluation | None = None) -> Path:
+    """Run (or resume) a PPO training run as ``cfg`` says; returns the final checkpoint's path.
 
     Args:
-        ppo: the learner.
-        density: play at this paper density (k static obstacles, k random movers), or in the training world
-            itself when None (the shared trainer).
-        episodes: environments, one episode each.
-        compliance: also judge the COLREG compliance of the agents' encounters (``colreg_compliance``).
+        cfg: the run's config (``cfg.resume`` continues a checkpoint, ``cfg.out`` is where it writes).
+        evaluate: the periodic evaluation, called every ``cfg.eval_every_s`` seconds after an update, its
+            figures logged as ``eval_<key>``; None: no periodic evaluation.
+
+    Returns:
+        ``final.pt`` when the run reached ``cfg.total_steps``, else (interrupted) ``latest.pt``.
     """
-    from marine_pz.eval import PolicyController, compliance_summary, judge_records, run_episodes, summarize
-    from marine_pz.rl.policy import Policy, PolicyMovers
-    from marine_pz.rl.ppo import env_config_of
-
-    policy = Policy(ppo.model, ppo.obs_dim, ppo.cfg.frame_stack, deterministic=True)
-    config = env_config_of(ppo.cfg, density)
-    movers = PolicyMovers(ppo.movers.policy) if ppo.movers is not None else None
-    records = run_episodes(config, PolicyController(policy), episodes, EVAL_SEED, record=compliance, movers=movers)
-    ppo.model.train()
-    row = summarize(records.outcome, records.steps)
-    if compliance:
-        row["colreg_compliance"] = compliance_summary(judge_records(records, config))["colreg_compliance"]
-    return row
-
-
-def train(cfg: PPOConfig, evaluate: Callable[[PPO], dict[str, float]] | None = None) -> Path:
-    """Run (or resume) a PPO training run as ``cfg`` says; returns the final checkpoint's path."""
     from tqdm import tqdm
 
     out = Path(cfg.out)
@@ -209,7 +119,6 @@ def train(cfg: PPOConfig, evaluate: Callable[[PPO], dict[str, float]] | None = N
             ppo.load_state_dict(load_checkpoint(cfg.resume))
         except CheckpointError as err:
             raise CheckpointError(f"--resume {cfg.resume}: {err}") from err
-    evaluate = evaluate or (lambda p: evaluate_now(p, cfg.eval_density, cfg.eval_episodes))
     log = RunLog(out, resume_step=ppo.counters.global_step if cfg.resume else None)
     latest = out / "latest.pt"
     stop = {"now": False}
@@ -230,7 +139,7 @@ def train(cfg: PPOConfig, evaluate: Callable[[PPO], dict[str, float]] | None = N
             row = {**stats, "update": ppo.counters.updates, "global_step": ppo.counters.global_step,
                    "episodes": ppo.counters.episodes,
                    "steps_per_s": (ppo.counters.global_step - before) / (trained - start)}  # fmt: skip
-            if cfg.eval_every_s > 0 and time.monotonic() - last_eval >= cfg.eval_every_s:
+            if evaluate is not None and cfg.eval_every_s > 0 and time.monotonic() - last_eval >= cfg.eval_every_s:
                 row.update({f"eval_{k}": v for k, v in evaluate(ppo).items()})
                 last_eval = time.monotonic()
             now = time.perf_counter()  # wall-clock since the last row: training, evaluation, logging, saving
@@ -258,11 +167,9 @@ def train(cfg: PPOConfig, evaluate: Callable[[PPO], dict[str, float]] | None = N
 
 
 def print_config(cfg: PPOConfig, preset: str) -> None:
+    """Print the run's config on one line: the environment overrides first, then every other field."""
     values = dataclasses.asdict(cfg)
     values = {**values.pop("env"), **values}  # the environment overrides first, by field
     fields = ", ".join(f"{k}={v}" for k, v in values.items())
     source = f"resumed from {cfg.resume} (its own config, flags applied)" if cfg.resume else f"preset {preset}"
     print(f"{source}: {fields}", flush=True)
-
-
-__all__ = ["EVAL_SEED", "RunLog", "config_from_checkpoint", "evaluate_now", "parse_config", "print_config", "train"]
