@@ -22,6 +22,7 @@ __all__ = [
     "EpisodeConfig",
     "GridConfig",
     "JudgeConfig",
+    "ShieldConfig",
     "WorldConfig",
 ]
 
@@ -29,6 +30,9 @@ MOVER_BEHAVIORS = ("random", "constant", "policy")
 CELL_MAPPINGS = ("floor", "nearest")
 COLREG_READINGS = ("paper", "rules")
 FAIR_START_MODES = ("multi_agent", "always", "never")
+SHIELD_MODES = ("off", "mask", "enforce")
+SHIELD_RELEASES = ("confirmed", "anticipated")
+SHIELD_HOLD_ENDS = ("opening", "window")
 
 
 def _plain(obj: Any) -> None:
@@ -375,6 +379,56 @@ class JudgeConfig:
         return cls(**fields)
 
 
+@dataclass(frozen=True)
+class ShieldConfig:
+    """The Rules' shield (SPEC §11, beyond the paper): every ship's actions masked to those that keep the duties
+    the COLREG judge (:class:`JudgeConfig`) will judge, from the judge's own encounter state.
+
+    Anchor: Krasowski & Althoff, "Provable Traffic Rule Compliance in Safe Reinforcement Learning on the Open
+    Sea" (IEEE T-IV 2024): actions masked to the rule-compliant set, an emergency rule where none is safe.
+    """
+
+    shield: str = "off"
+    """``off`` (the paper: no shield), ``mask`` (every live agent's ``infos[agent]["action_mask"]``, the actions
+    executed as given and those outside the mask counted) or ``enforce`` (an action outside the mask is replaced
+    by the shield's own admitted action, and counted)."""
+    shield_course_margin: float = 2.0
+    """A hold admits an action whose predicted headings stay within ψ_ref ± (``course_tolerance`` - this) (deg);
+    no-port one whose headings stay above ψ_ref - (``max_port_turn`` - this)."""
+    shield_speed_margin: float = 0.1
+    """A hold admits an action whose speed stays within s_ref ± (``speed_tolerance`` - this) (m/s)."""
+    shield_emergency_horizon: int = 10
+    """The emergency rule looks this many steps ahead (s): where every admitted action, continued as predicted,
+    leaves the arena or comes within the hitbox of a static obstacle or a ship (at constant velocity), the mask
+    lifts to the actions that avoid it. 0: no emergency rule."""
+    shield_release: str = "confirmed"
+    """Which third-ship duties to keep out of the way release a hold: ``confirmed`` (the judge's duty windows) or
+    ``anticipated`` (also a run of risk that may become one; docs/colregs.md gives the measurement)."""
+    shield_hold_end: str = "opening"
+    """When the CPA ends a hold and a no-port duty: ``opening`` (a step with TCPA <= 0 and the range opening) or
+    ``window`` (only when the judge's window closes)."""
+    shield_give_way: bool = False
+    """Also mask, for a give-way or overtaking ship, the actions whose prediction crosses the other ship's
+    course line ahead of it (the judge's ``crossed_ahead``)."""
+
+    def __post_init__(self) -> None:
+        _plain(self)
+        _choice(self, "shield", SHIELD_MODES)
+        _choice(self, "shield_release", SHIELD_RELEASES)
+        _choice(self, "shield_hold_end", SHIELD_HOLD_ENDS)
+        _non_negative(self, "shield_course_margin", "shield_speed_margin")
+        value = self.shield_emergency_horizon
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ValueError(f"shield_emergency_horizon must be an integer >= 0 (steps), got {value!r}")
+        if not isinstance(self.shield_give_way, bool):
+            raise ValueError(f"shield_give_way must be a bool, got {self.shield_give_way!r}")
+
+    @property
+    def on(self) -> bool:
+        """Whether the shield runs (``mask`` or ``enforce``)."""
+        return self.shield != "off"
+
+
 _SECTIONS: dict[str, type] = {
     "world": WorldConfig,
     "dynamics": DynamicsConfig,
@@ -382,6 +436,7 @@ _SECTIONS: dict[str, type] = {
     "colreg": ColregConfig,
     "episode": EpisodeConfig,
     "judge": JudgeConfig,
+    "shield": ShieldConfig,
 }
 
 
@@ -399,11 +454,20 @@ class EnvConfig:
     colreg: ColregConfig = field(default_factory=ColregConfig)
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
     judge: JudgeConfig = field(default_factory=JudgeConfig)
+    shield: ShieldConfig = field(default_factory=ShieldConfig)
 
     def __post_init__(self) -> None:
         for name, cls in _SECTIONS.items():
             if not isinstance(getattr(self, name), cls):
                 raise TypeError(f"EnvConfig.{name} must be a {cls.__name__}")
+        # The shield's margins are taken off the judge's tolerances: each must leave a band to keep.
+        sh, j = self.shield, self.judge
+        for margin, tolerances in (("shield_course_margin", ("course_tolerance", "max_port_turn")),
+                                   ("shield_speed_margin", ("speed_tolerance",))):  # fmt: skip
+            for tolerance in tolerances:
+                if getattr(sh, margin) >= getattr(j, tolerance):
+                    raise ValueError(f"{margin} ({getattr(sh, margin)!r}) must be smaller than the judge's "
+                                     f"{tolerance} ({getattr(j, tolerance)!r})")  # fmt: skip
 
     @staticmethod
     def flat_fields() -> dict[str, str]:

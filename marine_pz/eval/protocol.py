@@ -59,7 +59,10 @@ class PolicyController:
     def actions(self, world: World, grids: np.ndarray) -> np.ndarray:
         E, A, C = grids.shape
         stacked = self.stack.push(grids.reshape(E * A, C))
-        return self.policy.act_batch(stacked).reshape(E, A)
+        # Under shield="mask" the policy reads its masks (it never picks an action outside them); under "enforce"
+        # the shield replaces the actions outside them itself.
+        mask = world.action_mask.reshape(E * A, -1) if world.shield == "mask" else None
+        return self.policy.act_batch(stacked, mask).reshape(E, A)
 
 
 class RandomController:
@@ -114,6 +117,11 @@ class EpisodeRecords:
     """Per step, the (E, A) live agents, when recorded."""
     classes: list[np.ndarray] = field(default_factory=list)
     """Per step, the (E, A, N) COLREG codes, when recorded."""
+    shield: dict[str, int] = field(default_factory=dict)
+    """With a shield: the live agent-steps (``steps``), and those whose action was ``overridden``, lay
+    ``outside_mask`` or was an ``emergency`` (SPEC §11); empty without a shield."""
+    emergency: list[np.ndarray] = field(default_factory=list)
+    """Per step, the (E, A) agents whose action of that step was an emergency, when recorded with a shield."""
 
 
 def evaluation_world(config: EnvConfig, episodes: int = 500, seed: int = EVAL_SEED, movers=None) -> World:
@@ -156,6 +164,8 @@ def run_episodes(
     if world.n_policy_movers and world.traffic is None:
         raise ValueError(f"the world has {world.n_policy_movers} policy movers: pass movers (a PolicyMovers)")
     records = EpisodeRecords(np.zeros(0, int), np.zeros(0, int))
+    if world.shield != "off":
+        records.shield = dict.fromkeys(("steps", "overridden", "outside_mask", "emergency"), 0)
     outcome = np.zeros((world.n_envs, world.n_agents), int)
     steps = np.zeros((world.n_envs, world.n_agents), int)
     grids = world.observe()
@@ -165,7 +175,14 @@ def run_episodes(
             records.alive.append(world.alive.copy())
             records.classes.append(world.classes)  # a new array each time
         actions = controller.actions(world, grids)
+        live = int(world.alive.sum())
         result = world.step(actions)
+        if records.shield:
+            records.shield["steps"] += live
+            for key in ("overridden", "outside_mask", "emergency"):
+                records.shield[key] += int(getattr(result, key).sum())
+            if record:
+                records.emergency.append(result.emergency.copy())
         ended = result.outcome != 0
         outcome[ended], steps[ended] = result.outcome[ended], result.steps[ended]
         grids = world.observe()

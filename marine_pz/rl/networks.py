@@ -8,7 +8,7 @@ import numpy as np
 import torch
 from torch import nn
 
-__all__ = ["ACTIVATIONS", "ActorCritic", "sample_actions"]
+__all__ = ["ACTIVATIONS", "ActorCritic", "masked_logits", "sample_actions"]
 
 ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
 
@@ -57,3 +57,10 @@ def sample_actions(logits: torch.Tensor, generator: torch.Generator) -> torch.Te
     """Categorical samples by the Gumbel-max trick (one uniform draw per logit, from ``generator``)."""
     u = torch.rand(logits.shape, generator=generator).clamp_(1e-12, 1.0)
     return torch.argmax(logits - torch.log(-torch.log(u)), dim=-1)
+
+
+def masked_logits(logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Invalid-action masking (Huang & Ontañón 2022): the logits of the actions outside ``mask`` ((B, n_actions)
+    bool, at least one True per row) set to the most negative float, so that sampling, log-probabilities and
+    the entropy see only the admitted actions (their probabilities renormalised over them)."""
+    return torch.where(mask, logits, torch.finfo(logits.dtype).min)

@@ -12,7 +12,7 @@ import torch
 from marine_pz.core.config import ColregConfig, EnvConfig, GridConfig
 from marine_pz.perception.frame_stack import FrameStack
 from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
-from marine_pz.rl.networks import ActorCritic, sample_actions
+from marine_pz.rl.networks import ActorCritic, masked_logits, sample_actions
 
 __all__ = ["Policy", "PolicyMovers", "load_policy"]
 
@@ -81,10 +81,13 @@ class Policy:
         actions = self.act_batch(self._stack.push(np.stack(grids), rows))
         return dict(zip(names, actions.tolist(), strict=True))
 
-    def act_batch(self, stacked: np.ndarray) -> np.ndarray:
-        """Actions ``(B,)`` for already stacked observations ``(B, frame_stack · 208)``."""
+    def act_batch(self, stacked: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """Actions ``(B,)`` for already stacked observations ``(B, frame_stack · 208)``; with ``mask`` ((B, 5) bool,
+        the shield's admitted actions), never an action outside it (its logits are excluded)."""
         with torch.no_grad():
             logits = self.model.logits(torch.as_tensor(stacked, dtype=torch.float32))
+            if mask is not None:
+                logits = masked_logits(logits, torch.as_tensor(mask))
             if self.deterministic:
                 return logits.argmax(-1).numpy()
             return sample_actions(logits, self.generator).numpy()

@@ -35,6 +35,14 @@ class StepResult:
     colreg_violations: np.ndarray | None = None
     """int32, the number of COLREG violations the judge charged to each agent in this step (already in
     ``reward``; which ones: :attr:`World.colreg_charges`); None when the config has no COLREG penalty."""
+    overridden: np.ndarray | None = None
+    """bool, the shield (``shield="enforce"``) replaced the agent's action of this step by its own; None without
+    a shield (all False with ``shield="mask"``)."""
+    outside_mask: np.ndarray | None = None
+    """bool, the agent's action of this step lay outside its mask (overridden under ``enforce``, executed as
+    given under ``mask``); None without a shield."""
+    emergency: np.ndarray | None = None
+    """bool, the agent's mask of this step was lifted by the emergency rule (SPEC §11); None without a shield."""
 
 
 def check_actions(actions: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:

@@ -38,6 +38,7 @@ from marine_pz.world.outcomes import (
     outcomes,
 )
 from marine_pz.world.scenario import Scenario
+from marine_pz.world.shield import Shielding
 from marine_pz.world.spawn import Spawning, start_episodes
 from marine_pz.world.traffic import Traffic
 
@@ -47,7 +48,7 @@ AUTO_RESET_MODES = (None, "env", "ship")
 _RANDOM, _POLICY = (MOVER_BEHAVIORS.index(b) for b in ("random", "policy"))
 
 
-class World(Spawning, Observing):
+class World(Spawning, Observing, Shielding):
     """E environments of the marine_pz world, stepped together.
 
     Args:
@@ -166,13 +167,17 @@ class World(Spawning, Observing):
         self._views = {None: self._view_arrays(config, self.layout, S, N)}
         if mover_config is not None:
             self._views["movers"] = self._view_arrays(mover_config, self.mover_layout, S, N)
-        # The COLREG reward shaping: the judge (SPEC §10) follows every (agent, moving ship) pair.
-        self.judge = JudgeTracker(E, A, N, config.judge, jump=0.5 * w.arena_size) if ep.colreg_penalty > 0 else None
+        # The judge (SPEC §10) follows every (agent, moving ship) pair for the COLREG reward shaping and the
+        # shield (SPEC §11); with a shield and policy movers, every moving ship is an own ship (the movers' duties).
+        n_own = N if config.shield.on and self.n_policy_movers else A
+        needed = ep.colreg_penalty > 0 or config.shield.on
+        self.judge = JudgeTracker(E, n_own, N, config.judge, jump=0.5 * w.arena_size) if needed else None
         self.colreg_charges = np.zeros((E, A, N), dtype=np.int16)
         """The judge's charges of the last step: per (agent, moving ship) pair, the bit mask of the violations
         (``marine_pz.rules.VIOLATION_NAMES``) that became certain in it; zero without a COLREG penalty."""
         fair = w.fair_start
         self.fair_start = fair == "always" or (fair == "multi_agent" and A > 1)
+        self._init_shield()
 
     _STATE_FIELDS = (
         "x", "y", "heading", "speed", "rudder", "rate", "goal_x", "goal_y",
@@ -214,12 +219,20 @@ class World(Spawning, Observing):
             prefix = "judge_"
             running = {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
             if not running:
-                raise ValueError("world state lacks the COLREG judge's running encounters, which colreg_penalty needs")
+                raise ValueError(
+                    "world state lacks the COLREG judge's running encounters, which colreg_penalty and the shield need"
+                )
             self.judge.load_state_dict(running)
+        self._update_shield()
 
     # ------------------------------------------------------------------ spawning
     def reset(self, env_mask: np.ndarray | None = None) -> None:
-        """Start new episodes in the environments selected by ``env_mask`` ((E,) bool; all if None)."""
+        """Start new episodes in the environments selected by ``env_mask`` ((E,) bool; all if None); with a shield,
+        every ship's mask for its first action is ready when this returns (:attr:`action_mask`)."""
+        self._reset(env_mask)
+        self._update_shield()
+
+    def _reset(self, env_mask: np.ndarray | None) -> None:
         idx = np.arange(self.n_envs) if env_mask is None else np.flatnonzero(env_mask)
         if idx.size == 0:
             return
@@ -269,6 +282,9 @@ class World(Spawning, Observing):
             raise ValueError("mover_actions given, but this world has no policy movers")
         else:
             mover_actions = self._no_mover_actions
+        shielded = self._shield_actions(actions, mover_actions) if self.shield != "off" else None
+        if shielded is not None:
+            actions, mover_actions = shielded[0], shielded[1]
         # Every environment draws its movers' rudder changes (whether random movers or not), then the changes.
         draw = self.rng.random((E, M)) if M else self._no_draws
         new_rudder = self.rng.uniform(-self.config.dynamics.rudder_max, self.config.dynamics.rudder_max, (E, M)) \
@@ -289,8 +305,10 @@ class World(Spawning, Observing):
         ended = self.just_ended
         violations = None
         if self.judge is not None:
-            violations = self._judge_step(alive, ended, env_done)
-            reward = reward - np.float32(self.config.episode.colreg_penalty) * violations.astype(np.float32)
+            counts = self._judge_step(alive, ended, env_done)
+            if self.config.episode.colreg_penalty > 0:
+                violations = counts
+                reward = reward - np.float32(self.config.episode.colreg_penalty) * violations.astype(np.float32)
         result = StepResult(
             reward=reward,
             terminated=terminated,
@@ -299,15 +317,19 @@ class World(Spawning, Observing):
             steps=self.steps.copy(),
             env_done=env_done,
             colreg_violations=violations,
+            overridden=None if shielded is None else shielded[2],
+            outside_mask=None if shielded is None else shielded[3],
+            emergency=None if shielded is None else shielded[4],
         )
         if self.auto_reset == "env" and np.count_nonzero(env_done):
-            self.reset(env_done)
+            self._reset(env_done)
         elif self.auto_reset == "ship" and np.count_nonzero(ended):
             self._respawn_agents(ended)
             if self.judge is not None:
                 fresh = np.zeros(self._moving.shape, dtype=bool)
                 fresh[:, :A] = ended
                 self.judge.restart(self._ship_states(), fresh, fresh)
+        self._update_shield()
         return result
 
     def _renew_mover_goals(self) -> None:
@@ -335,8 +357,8 @@ class World(Spawning, Observing):
         if self.auto_reset == "env":
             leaving |= env_done[:, None]  # the movers of a finished environment are drawn anew
         verdicts = self.judge.update(self._ship_states(), present, leaving)
-        self.colreg_charges = verdicts.charged
-        return verdicts.counts().astype(np.int32)
+        self.colreg_charges = verdicts.charged[:, :A]
+        return verdicts.counts()[:, :A].astype(np.int32)
 
     def _ship_states(self) -> np.ndarray:
         """``(E, N, 4)`` x, y, heading, speed of the moving ships (the evaluation's trajectory records)."""
