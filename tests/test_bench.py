@@ -16,6 +16,7 @@ FIGURES = (
     "vector_agent_steps_per_s",
     "parallel_single_steps_per_s",
     "parallel_multi_agent_steps_per_s",
+    "parallel_shield_steps_per_s",
     "mpe2_simple_spread_agent_steps_per_s",
     "vmas_navigation_agent_steps_per_s",
 )

@@ -35,7 +35,7 @@ import time
 
 import numpy as np
 
-from marine_pz.core.config import EnvConfig
+from marine_pz.core.config import SHIELD_MODES, EnvConfig, parse_overrides
 from marine_pz.eval import (
     EVAL_SEED,
     GoalSeeker,
@@ -43,6 +43,7 @@ from marine_pz.eval import (
     RandomController,
     judge_records,
     run_episodes,
+    shield_summary,
     summarize,
 )
 from marine_pz.rules import ROLE_NAMES, VIOLATION_NAMES, compliance_summary
@@ -106,8 +107,34 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["imazu"],
         help="play a scenario suite instead: imazu, Imazu's 22 situations (one episode each)",
     )
+    p.add_argument(
+        "--shield",
+        choices=SHIELD_MODES,
+        default="off",
+        help="the Rules' shield (SPEC §11): off (the policy alone), mask (the policy reads the masks) or enforce "
+        "(the shield replaces the actions outside them); its figures are reported when not off",
+    )
+    p.add_argument(
+        "--env",
+        dest="env",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="any other environment config field (repeatable), e.g. --env shield_hold_end=opening",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON line last")
     return p
+
+
+def env_overrides(args: argparse.Namespace) -> dict:
+    """The ``--shield`` mode and the ``--env FIELD=VALUE`` fields, as flat config fields."""
+    fields: dict = {} if args.shield == "off" else {"shield": args.shield}
+    try:
+        fields.update(parse_overrides(args.env))
+        EnvConfig.from_flat(**fields)
+    except (TypeError, ValueError) as err:
+        raise SystemExit(f"bad environment override: {err}") from None
+    return fields
 
 
 def make_controller(args: argparse.Namespace):
@@ -149,7 +176,10 @@ def evaluate(args: argparse.Namespace, config: EnvConfig, controller, movers) ->
     start = time.perf_counter()
     records = run_episodes(config, controller, args.episodes, args.seed, record=True, movers=movers)
     row = summarize(records.outcome, records.steps, args.min_steps)
-    row.update(compliance_summary(judge_records(records, config)))
+    encounters = judge_records(records, config)
+    row.update(compliance_summary(encounters))
+    if config.shield.on:
+        row["shield"] = {"mode": config.shield.shield, **shield_summary(records, encounters)}
     row["seconds"] = round(time.perf_counter() - start, 3)
     return row
 
@@ -167,7 +197,7 @@ def evaluate_single(args: argparse.Namespace) -> list[dict]:
             raise SystemExit(f"--density must be non-negative, got {k}")
         if movers is not None and k == 0:
             raise SystemExit("--mover-policy needs movers: every --density must be at least 1")
-        config = EnvConfig.from_flat(n_movers=k, n_static=k, mover_behavior=behavior, **encoding)
+        config = EnvConfig.from_flat(n_movers=k, n_static=k, mover_behavior=behavior, **encoding, **env_overrides(args))
         results.append({"density": k, **evaluate(args, config, controller, movers)})
     return results
 
@@ -180,7 +210,7 @@ def evaluate_shared(args: argparse.Namespace) -> dict:
     if movers is not None and args.n_movers == 0:
         raise SystemExit("--mover-policy needs movers: pass --n-movers N")
     config = EnvConfig.from_flat(n_agents=args.n_agents, n_static=args.n_static, n_movers=args.n_movers,
-                                 **trained_encoding(args),
+                                 **trained_encoding(args), **env_overrides(args),
                                  mover_behavior="random" if movers is None else "policy")  # fmt: skip
     row = evaluate(args, config, make_controller(args), movers)
     row = {k.replace("ship_collision", "ship_ship_collision"): v for k, v in row.items()}
@@ -212,6 +242,8 @@ def print_table(results: list[dict], title: str) -> None:
     for key, label in [*ROWS, ("", "all episodes:"), *ALL_ROWS]:
         print((f"{label:<28}" + "".join(_cell(r[key]) if key else "" for r in results)).rstrip())
     print_judge(results, 28)
+    if "shield" in results[0]:
+        print_shield(results, 28)
     print(f"{'seconds':<28}" + "".join(_cell(r["seconds"]) for r in results))
 
 
@@ -240,7 +272,18 @@ def print_shared(row: dict, title: str) -> None:
     for key, label in rows:
         print(f"{label:<32}{_cell(row[key])}" if key else label)
     print_judge([row], 32)
+    if "shield" in row:
+        print_shield([row], 32)
     print(f"{'seconds':<32}{_cell(row['seconds'])}")
+
+
+def print_shield(results: list[dict], width: int) -> None:
+    """The shield's rows (SPEC §11), one column per result."""
+    print(f"shield ({results[0]['shield']['mode']}):")
+    for key, label in (("overridden_share", "overridden steps %"), ("outside_mask_share", "outside the mask %"),
+                       ("emergency_share", "emergency steps %"), ("duties_broken", "held duties broken"),
+                       ("held_encounters", "stand-on/head-on encounters")):  # fmt: skip
+        print(f"{'  ' + label:<{width}}" + "".join(_cell(r["shield"][key]) for r in results))
 
 
 def evaluate_imazu(args: argparse.Namespace) -> dict:
@@ -255,6 +298,7 @@ def evaluate_imazu(args: argparse.Namespace) -> dict:
     base = EnvConfig.from_flat(**load_checkpoint(args.checkpoint)["env_config"])
     if args.colregs is not None:
         base = EnvConfig.from_flat(base, colregs=args.colregs)
+    base = EnvConfig.from_flat(base, **env_overrides(args))
     controller = make_controller(args)
     start, cases = time.perf_counter(), []
     for case in IMAZU_CASES:
@@ -269,12 +313,17 @@ def evaluate_imazu(args: argparse.Namespace) -> dict:
             "compliant": all(e.compliant for e in encounters),
             "encounters": [e.to_dict() for e in encounters],
         })  # fmt: skip
+        if config.shield.on:
+            cases[-1]["shield"] = shield_summary(records, encounters)
     goals = sum(c["outcome"] == "goal" for c in cases)
-    return {
+    result = {
         "suite": "imazu", "checkpoint": args.checkpoint, "cases": cases, "goals": goals,
         "goals_and_compliant": sum(c["outcome"] == "goal" and c["compliant"] for c in cases),
         "seconds": round(time.perf_counter() - start, 3),
     }  # fmt: skip
+    if base.shield.on:
+        result["shield"] = base.shield.shield
+    return result
 
 
 def print_imazu(result: dict) -> None:

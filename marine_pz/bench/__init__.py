@@ -18,6 +18,8 @@ Figures:
   from a seeded numpy Generator, ``reset()`` (counted in the time) whenever ``env.agents`` is empty; steps/s.
 * ``parallel_multi_agent_steps_per_s``: the same loop over ``marine_pz.parallel_env(n_agents=8, n_movers=0,
   n_static=3)``; agent-steps/s, the sum of ``len(actions)`` over the steps.
+* ``parallel_shield_steps_per_s``: the same 8-agent world with ``shield="enforce"`` (SPEC §11): the duties, the
+  masks and the overrides on every step, beside the unshielded figure above.
 * ``mpe2_simple_spread_agent_steps_per_s``: the same loop over MPE2's ``simple_spread_v3.parallel_env(N=3)``
   (discrete actions, ``max_cycles=25``); agent-steps/s.
 * ``vmas_navigation_agent_steps_per_s``: VMAS ``navigation`` with 1024 vectorized environments and 4 agents on

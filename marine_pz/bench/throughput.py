@@ -118,6 +118,14 @@ def _marine_multi_stepper(seed: int) -> Stepper:
     return parallel_stepper(marine_pz.parallel_env(n_agents=8, n_movers=0, n_static=3), seed)
 
 
+def _marine_shield_stepper(seed: int) -> Stepper:
+    """``marine_pz.parallel_env(n_agents=8, n_movers=0, n_static=3, shield="enforce")``: the Rules' shield's
+    duties, masks and overrides on every step (SPEC §11)."""
+    import marine_pz
+
+    return parallel_stepper(marine_pz.parallel_env(n_agents=8, n_movers=0, n_static=3, shield="enforce"), seed)
+
+
 def _mpe2_stepper(seed: int) -> Stepper:
     """MPE2 ``simple_spread_v3.parallel_env(N=3)`` with its default discrete actions."""
     from mpe2 import simple_spread_v3
@@ -184,6 +192,12 @@ FIGURES: tuple[Figure, ...] = (
         "agent-steps/s",
         "marine_pz.parallel_env(n_agents=8, n_movers=0, n_static=3), resets included",
         _marine_multi_stepper,
+    ),
+    Figure(
+        "parallel_shield_steps_per_s",
+        "agent-steps/s",
+        'marine_pz.parallel_env(n_agents=8, n_movers=0, n_static=3, shield="enforce"), resets included',
+        _marine_shield_stepper,
     ),
     Figure(
         "mpe2_simple_spread_agent_steps_per_s",

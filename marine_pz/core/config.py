@@ -24,6 +24,7 @@ __all__ = [
     "JudgeConfig",
     "ShieldConfig",
     "WorldConfig",
+    "parse_overrides",
 ]
 
 MOVER_BEHAVIORS = ("random", "constant", "policy")
@@ -404,7 +405,7 @@ class ShieldConfig:
     shield_release: str = "confirmed"
     """Which third-ship duties to keep out of the way release a hold: ``confirmed`` (the judge's duty windows) or
     ``anticipated`` (also a run of risk that may become one; docs/colregs.md gives the measurement)."""
-    shield_hold_end: str = "opening"
+    shield_hold_end: str = "window"
     """When the CPA ends a hold and a no-port duty: ``opening`` (a step with TCPA <= 0 and the range opening) or
     ``window`` (only when the judge's window closes)."""
     shield_give_way: bool = False
@@ -504,3 +505,34 @@ class EnvConfig:
             for section, cls in _SECTIONS.items()
             for f in dataclasses.fields(cls)
         }
+
+
+def parse_overrides(items: list[str]) -> dict[str, Any]:
+    """Flat config fields from ``FIELD=VALUE`` strings (the command lines' ``--env``): each value a number,
+    ``true``/``false``, ``none``, or the string itself. The fields are not checked here (``EnvConfig.from_flat``
+    does).
+
+    Raises:
+        ValueError: an item without ``=`` or without a field name, named.
+    """
+    fields: dict[str, Any] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"--env takes FIELD=VALUE, got {item!r}")
+        fields[name.strip()] = _parse_value(text)
+    return fields
+
+
+def _parse_value(text: str) -> Any:
+    lowered = text.strip().lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    if lowered in ("none", "null"):
+        return None
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text

@@ -47,12 +47,20 @@ class SingleShipEnv(gymnasium.Env):
 
     ## Infos
     The ParallelEnv's ``infos["ship_0"]``: ``x``, ``y``, ``heading``, ``speed``, ``rudder``, ``steps``,
-    ``outcome`` and ``colregs``.
+    ``outcome`` and ``colregs``; with a shield (``shield="mask"`` or ``"enforce"``, SPEC §11) also
+    ``action_mask`` and ``shield``.
+
+    ## Action masks
+    :meth:`action_masks` returns the shield's mask of the next action as a bool array (sb3-contrib's
+    ``MaskablePPO`` convention; all five without a shield). ``mask_observations=True`` makes the observation a
+    dict of ``"observations"`` (the stacked grids) and ``"action_mask"`` (int8), for the libraries that read
+    masks from observations.
 
     ## Arguments
     ``gymnasium.make("marine_pz/SingleShip-v0", scenario=None, render_mode=None, frame_stack=1,
-    **config_fields)``: ``scenario`` and ``render_mode`` (``"rgb_array"`` or ``"human"``) as for
-    ``marine_pz.parallel_env``; ``frame_stack`` the number of grids per observation; every config field as a
+    mask_observations=False, **config_fields)``: ``scenario`` and ``render_mode`` (``"rgb_array"`` or
+    ``"human"``) as for ``marine_pz.parallel_env``; ``frame_stack`` the number of grids per observation;
+    ``mask_observations`` the dict observation above; every config field as a
     flat keyword argument (``n_agents`` must stay 1). An unknown field raises ``TypeError``, an invalid value
     ``ValueError``, both from the same check as the ParallelEnv's.
 
@@ -71,8 +79,11 @@ class SingleShipEnv(gymnasium.Env):
         render_mode: str | None = None,
         frame_stack: int = 1,
         config: EnvConfig | None = None,
+        mask_observations: bool = False,
         **config_fields: Any,
     ) -> None:
+        if not isinstance(mask_observations, bool):
+            raise ValueError(f"mask_observations must be a bool, got {mask_observations!r}")
         if isinstance(frame_stack, bool) or not isinstance(frame_stack, (int, np.integer)) or frame_stack < 1:
             raise ValueError(f"frame_stack must be a positive integer, got {frame_stack!r}")
         self.parallel_env = MarineParallelEnv(
@@ -90,7 +101,13 @@ class SingleShipEnv(gymnasium.Env):
         grid_space = self.parallel_env.observation_space(self.agent)
         self._n_cells = grid_space.shape[0]
         self.observation_space = spaces.Box(-1.0, 1.0, (self.frame_stack * self._n_cells,), np.float32)
+        self.mask_observations = mask_observations
+        if mask_observations:
+            self.observation_space = spaces.Dict(
+                {"observations": self.observation_space, "action_mask": spaces.Box(0, 1, (5,), np.int8)}
+            )
         self.action_space = self.parallel_env.action_space(self.agent)
+        self._mask = np.ones(5, dtype=np.int8)
         self._stack = FrameStack(1, self._n_cells, self.frame_stack)  # oldest grid first
         self._np_random = self.parallel_env.world.rng
 
@@ -104,21 +121,30 @@ class SingleShipEnv(gymnasium.Env):
         """The batched core (one environment) the ParallelEnv steps."""
         return self.parallel_env.world
 
-    def _push(self, grid: np.ndarray) -> np.ndarray:
-        return self._stack.push(grid[None])[0].copy()
+    def _observation(self, grid: np.ndarray, info: dict[str, Any]) -> Any:
+        stacked = self._stack.push(grid[None])[0].copy()
+        self._mask = info.get("action_mask", np.ones(5, dtype=np.int8))
+        if self.mask_observations:
+            return {"observations": stacked, "action_mask": self._mask.copy()}
+        return stacked
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def action_masks(self) -> np.ndarray:
+        """``(5,)`` bool, the actions the shield admits for the next step (all five without a shield, or once the
+        episode has ended): sb3-contrib's ``MaskablePPO`` reads it."""
+        return self._mask.astype(bool)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[Any, dict[str, Any]]:
         super().reset(seed=seed)  # Gymnasium's bookkeeping (np_random_seed)
         obs, infos = self.parallel_env.reset(seed=seed, options=options)
         # One generator: Gymnasium's np_random is the world's, which drew this episode.
         self._np_random = self.parallel_env.world.rng
         self._stack.reset()
-        return self._push(obs[self.agent]), infos[self.agent]
+        return self._observation(obs[self.agent], infos[self.agent]), infos[self.agent]
 
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, rewards, terminations, truncations, infos = self.parallel_env.step({self.agent: action})
         a = self.agent
-        return self._push(obs[a]), rewards[a], terminations[a], truncations[a], infos[a]
+        return self._observation(obs[a], infos[a]), rewards[a], terminations[a], truncations[a], infos[a]
 
     def render(self) -> np.ndarray | None:
         return self.parallel_env.render()

@@ -200,8 +200,11 @@ class MarineParallelEnv(ParallelEnv):
         render_mode: str | None = None,
         config: EnvConfig | None = None,
         mover_policy: str | PathLike | Any | None = None,
+        mask_observations: bool = False,
         **config_fields: Any,
     ) -> None:
+        if not isinstance(mask_observations, bool):
+            raise ValueError(f"mask_observations must be a bool, got {mask_observations!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         if mover_policy is not None and scenario is None:
@@ -226,7 +229,12 @@ class MarineParallelEnv(ParallelEnv):
         names = self.world.ship_names
         self._other_names = [[names[j] for j in row] for row in self.world.pair_others.tolist()]  # pair order
         n_cells = self.world.layout.n_cells
+        self.mask_observations = mask_observations
         self._obs_space = spaces.Box(-1.0, 1.0, (n_cells,), np.float32)
+        if mask_observations:  # the keys of RLlib's action-masking module; the mask int8, as Gymnasium samples it
+            self._obs_space = spaces.Dict(
+                {"observations": self._obs_space, "action_mask": spaces.Box(0, 1, (5,), np.int8)}
+            )
         self._act_space = spaces.Discrete(5)
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
         self.action_spaces = {a: self._act_space for a in self.possible_agents}
@@ -255,7 +263,9 @@ class MarineParallelEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._grids = self.world.observe()
         obs = {a: self._grids[0, i] for i, a in enumerate(self.agents)}
-        infos = self._infos(self.agents)
+        infos = self._infos(self.agents, stepped=False)
+        if self.mask_observations:
+            obs = self._with_masks(obs, infos)
         if self.render_mode == "human":
             self.render()
         return obs, infos
@@ -282,11 +292,19 @@ class MarineParallelEnv(ParallelEnv):
             rewards[a], terminations[a], truncations[a] = reward[i], term[i], trunc[i]
             if alive[i]:
                 still.append(a)
-        infos = self._infos(acting)
+        infos = self._infos(acting, result)
         self.agents = still
+        if self.mask_observations:
+            obs = self._with_masks(obs, infos)
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
+
+    def _with_masks(self, obs: dict[str, np.ndarray], infos: dict[str, dict]) -> dict[str, dict[str, np.ndarray]]:
+        """The dict observations: each grid with the agent's int8 mask (all five where it has none: no shield, or
+        its episode has ended)."""
+        full = np.ones(5, np.int8)
+        return {a: {"observations": grid, "action_mask": infos[a].get("action_mask", full)} for a, grid in obs.items()}
 
     def _refuse(self, actions: dict[str, Any]) -> None:
         """Raise the error naming what is wrong with the keys of ``actions``: a TypeError if it is not a
@@ -300,7 +318,7 @@ class MarineParallelEnv(ParallelEnv):
         if missing:
             raise ValueError(f"no action for live agent(s) {missing}")
 
-    def _infos(self, agents: list[str]) -> dict[str, dict[str, Any]]:
+    def _infos(self, agents: list[str], result: Any = None, stepped: bool = True) -> dict[str, dict[str, Any]]:
         w = self.world
         x, y, heading, speed, rudder = (a[0].tolist() for a in (w.x, w.y, w.heading, w.speed, w.rudder))
         steps, outcome = w.steps[0].tolist(), w.outcome[0].tolist()
@@ -311,7 +329,8 @@ class MarineParallelEnv(ParallelEnv):
             codes, names = w.pair_classes[0, observer, other].tolist(), self._other_names
             for i, k, c in zip(observer.tolist(), other.tolist(), codes, strict=True):
                 colregs[i][names[i][k]] = CLASS_NAMES[c]
-        if w.judge is not None:
+        penalised = w.config.episode.colreg_penalty > 0
+        if penalised:
             charged: list[list[tuple[str, str]]] = [[] for _ in self.possible_agents]
             for i, j in zip(*np.nonzero(w.colreg_charges[0]), strict=True):
                 other = w.ship_names[j]
@@ -329,9 +348,32 @@ class MarineParallelEnv(ParallelEnv):
                 "outcome": OUTCOME_NAMES[outcome[i]],
                 "colregs": colregs[i],
             }
-            if w.judge is not None:
+            if penalised:
                 infos[a]["colreg_violations"] = charged[i]
+        if w.shield != "off":
+            self._shield_infos(infos, result if stepped else None)
         return infos
+
+    def _shield_infos(self, infos: dict[str, dict[str, Any]], result: Any) -> None:
+        """The shield's entries (SPEC §11): ``action_mask`` for the next action of every live agent, and after a
+        step ``shield`` for every agent that acted: whether its action was overridden, an emergency, and the
+        duties behind its mask."""
+        w, names = self.world, self.world.ship_names
+        mask, alive = w.action_mask[0].astype(np.int8), w.alive[0]
+        for a, info in infos.items():
+            i = self._index[a]
+            if alive[i]:
+                info["action_mask"] = mask[i]
+            if result is not None:
+                info["shield"] = {
+                    "overridden": bool(result.overridden[0, i]),
+                    "outside_mask": bool(result.outside_mask[0, i]),
+                    "emergency": bool(result.emergency[0, i]),
+                    "duties": [
+                        {"other": names[n], "duty": kind, "psi_ref": psi, "speed_ref": speed}
+                        for n, kind, psi, speed in w.shield_duties(0, i)
+                    ],
+                }
 
     def render(self):
         if self.render_mode is None:

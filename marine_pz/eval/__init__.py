@@ -10,6 +10,7 @@ from marine_pz.eval.protocol import (
     evaluation_world,
     judge_records,
     run_episodes,
+    shield_summary,
     summarize,
 )
 from marine_pz.rules import EncounterRecord, compliance_summary, judge_tracks
@@ -27,5 +28,6 @@ __all__ = [
     "judge_records",
     "judge_tracks",
     "run_episodes",
+    "shield_summary",
     "summarize",
 ]

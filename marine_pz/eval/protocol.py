@@ -28,6 +28,7 @@ __all__ = [
     "evaluation_world",
     "judge_records",
     "run_episodes",
+    "shield_summary",
     "summarize",
 ]
 
@@ -261,3 +262,38 @@ def judge_records(records: Any, config: EnvConfig | None = None) -> list[Encount
     out = encounter_records(JudgedEncounters.concatenate(closed), names)
     rank = {name: i for i, name in enumerate(names)}
     return sorted(out, key=lambda e: (e.env, e.onset, rank[e.own], rank[e.other]))
+
+
+SHIELDED_DUTIES = ("course_changed", "speed_changed", "turned_to_port")
+"""The violations of the duties the shield masks: a stand-on ship's hold and a head-on or crossing stand-on
+ship's no-port duty (SPEC §11)."""
+
+
+def shield_summary(records: EpisodeRecords, encounters: list[EncounterRecord]) -> dict[str, Any]:
+    """The shield's figures of recorded episodes (``run_episodes(..., record=True)`` in a shielded world).
+
+    Returns:
+        ``mode`` is not set here; ``agent_steps``, the shares (0-100) of agent-steps whose action was
+        ``overridden``, lay ``outside_mask`` or was an ``emergency``; ``held_encounters``, the stand-on and
+        head-on encounters, and ``duties_broken``, those of them with a violation of a masked duty
+        (:data:`SHIELDED_DUTIES`) and no emergency step of the own ship between its onset and its CPA.
+    """
+    if not records.shield:
+        raise ValueError("the records hold no shield counts: play the episodes in a world with a shield")
+    steps = records.shield["steps"]
+    out: dict[str, Any] = {"agent_steps": steps}
+    for key in ("overridden", "outside_mask", "emergency"):
+        out[f"{key}_share"] = 100.0 * records.shield[key] / steps if steps else None
+    emergency = np.array(records.emergency) if records.emergency else None
+    held = broken = 0
+    for e in encounters:
+        if e.role not in ("stand_on", "head_on"):
+            continue
+        held += 1
+        if not set(e.violations) & set(SHIELDED_DUTIES):
+            continue
+        own = int(e.own.split("_")[1])
+        if emergency is None or not emergency[e.onset : e.cpa_step + 1, e.env, own].any():
+            broken += 1
+    out["held_encounters"], out["duties_broken"] = held, broken
+    return out

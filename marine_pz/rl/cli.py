@@ -8,8 +8,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-from typing import Any
 
+from marine_pz.core.config import parse_overrides
 from marine_pz.rl.ppo import PPOConfig
 from marine_pz.rl.train import config_from_checkpoint
 
@@ -23,6 +23,8 @@ ENV_FLAGS = (
      "COLREG judge's roles of SPEC §10 while at risk of collision)."),
     ("--colreg-penalty", "colreg_penalty", float, "COLREG reward shaping: reward -colreg_penalty for each violation "
      "the judge (SPEC §10) charges, at the step it becomes certain; 0: the paper's reward."),
+    ("--shield", "shield", str, 'The Rules\' shield (SPEC §11): "off" (the paper), "mask" (the policy learns with '
+     'the masks of the duties) or "enforce" (the shield replaces actions outside them); masked PPO either way.'),
 )  # fmt: skip
 """The trainers' flags for the environment overrides (``PPOConfig.env``): flag, field, type, help."""
 
@@ -43,21 +45,6 @@ def _env_parser() -> argparse.ArgumentParser:
         help="Any other environment config field (repeatable), e.g. --env fair_start=always.",
     )
     return parser
-
-
-def _env_value(text: str) -> Any:
-    """A ``--env`` value: a number, true/false, none, or the string itself."""
-    lowered = text.strip().lower()
-    if lowered in ("true", "false"):
-        return lowered == "true"
-    if lowered in ("none", "null"):
-        return None
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text
 
 
 def parse_config(
@@ -95,11 +82,10 @@ def parse_config(
     env_parser = _env_parser()
     env_args, rest = env_parser.parse_known_args(rest)
     overrides = {k: v for k, v in vars(env_args).items() if k != "env" and v is not None}
-    for item in env_args.env:
-        name, sep, value = item.partition("=")
-        if not sep or not name:
-            raise SystemExit(f"--env takes FIELD=VALUE, got {item!r}")
-        overrides[name.strip()] = _env_value(value)
+    try:
+        overrides.update(parse_overrides(env_args.env))
+    except ValueError as err:
+        raise SystemExit(str(err)) from None
     if overrides:
         try:
             base = dataclasses.replace(base, env={**base.env, **overrides})

@@ -58,27 +58,45 @@ class Policy:
         """Forget every agent's frame stack (call at the start of each episode)."""
         self._stack.reset()
 
-    def act(self, obs: dict[str, np.ndarray]) -> dict[str, int]:
+    def act(self, obs: dict[str, Any], infos: dict[str, dict[str, Any]] | None = None) -> dict[str, int]:
         """One action per agent from its latest grid; each agent's stack is kept between calls.
 
         Args:
-            obs: ``{agent: (208,) grid}`` as ``ParallelEnv.reset`` / ``step`` return it.
+            obs: ``{agent: (208,) grid}`` as ``ParallelEnv.reset`` / ``step`` return it (or the dict observations
+                of ``mask_observations=True``, whose ``"action_mask"`` is then read).
+            infos: the infos of the same call; an agent's ``"action_mask"`` (the shield's, SPEC §11: ``(5,)`` int8
+                or bool, 1 = admitted) restricts its action to the admitted ones. A missing mask admits all five.
+
+        Raises:
+            ValueError: an observation of the wrong shape, or a mask of the wrong shape, dtype or values, or one
+                that admits no action, naming the agent.
         """
         if not obs:
             return {}
         names = list(obs)
         c = self.obs_dim
-        grids = [np.asarray(obs[name], dtype=np.float32) for name in names]
-        for name, grid in zip(names, grids, strict=True):
+        grids, masks = [], []
+        for name in names:
+            value = obs[name]
+            mask = infos.get(name, {}).get("action_mask") if infos is not None else None
+            if isinstance(value, dict):
+                mask = value.get("action_mask", mask)
+                value = value["observations"]
+            grid = np.asarray(value, dtype=np.float32)
             if grid.shape != (c,):
                 raise ValueError(f"observation of {name!r} has shape {grid.shape}, expected ({c},)")
+            grids.append(grid)
+            masks.append(_checked_mask(name, mask))
         new = [name for name in names if name not in self._rows]
         if new:
             first = len(self._rows)
             self._rows.update((name, first + k) for k, name in enumerate(new))
             self._stack.add_rows(len(new))
         rows = np.array([self._rows[name] for name in names])
-        actions = self.act_batch(self._stack.push(np.stack(grids), rows))
+        mask = None
+        if any(m is not None for m in masks):
+            mask = np.stack([np.ones(5, bool) if m is None else m for m in masks])
+        actions = self.act_batch(self._stack.push(np.stack(grids), rows), mask)
         return dict(zip(names, actions.tolist(), strict=True))
 
     def act_batch(self, stacked: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
@@ -95,6 +113,22 @@ class Policy:
     def new_stack(self, n_rows: int) -> FrameStack:
         """A frame stack for ``n_rows`` batched rows, matching this policy's input."""
         return FrameStack(n_rows, self.obs_dim, self.frame_stack)
+
+
+def _checked_mask(agent: str, mask: Any) -> np.ndarray | None:
+    """An agent's action mask as a ``(5,)`` bool array (None: none given), or a ValueError naming the problem."""
+    if mask is None:
+        return None
+    arr = np.asarray(mask)
+    if arr.shape != (5,):
+        raise ValueError(f"action_mask of {agent!r} must have shape (5,), got {arr.shape}")
+    if arr.dtype != np.bool_ and arr.dtype.kind not in "iu":
+        raise ValueError(f"action_mask of {agent!r} must be int8 (or bool) 0/1 values, got dtype {arr.dtype}")
+    if not np.isin(arr, (0, 1)).all():
+        raise ValueError(f"action_mask of {agent!r} must hold 0/1 values, got {arr.tolist()}")
+    if not arr.any():
+        raise ValueError(f"action_mask of {agent!r} admits no action: {arr.tolist()}")
+    return arr.astype(bool)
 
 
 def load_policy(path: str | os.PathLike, deterministic: bool = True, seed: int = 0) -> Policy:
@@ -210,4 +244,6 @@ class PolicyMovers:
             self._episode = world.episode.copy()
         grids = world.observe_movers()
         stacked = self.stack.push(grids.reshape(world.n_envs * P, -1))
-        return self.policy.act_batch(stacked).reshape(world.n_envs, P)
+        # Under shield="mask" the movers' policy reads their masks; under "enforce" the world overrides them.
+        mask = world.mover_action_mask.reshape(world.n_envs * P, -1) if world.shield == "mask" else None
+        return self.policy.act_batch(stacked, mask).reshape(world.n_envs, P)

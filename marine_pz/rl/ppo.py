@@ -27,7 +27,7 @@ from torch import nn
 from marine_pz.perception.frame_stack import FrameStack
 from marine_pz.rl.checkpoint import CheckpointError, load_checkpoint
 from marine_pz.rl.config import PRESETS, SHARED_PRESETS, PPOConfig, env_config_of
-from marine_pz.rl.networks import ActorCritic, sample_actions
+from marine_pz.rl.networks import ActorCritic, masked_logits, sample_actions
 from marine_pz.rl.policy import PolicyMovers
 from marine_pz.world import OUTCOME_NAMES, World
 
@@ -99,6 +99,10 @@ class PPO:
         self.dones = torch.zeros((T, R))  # the row's episode ended at this step
         self.values = torch.zeros((T, R))
         self.valid = torch.zeros((T, R), dtype=torch.bool)  # the row's ship was in the world
+        # The shield's masks of the actions (SPEC §11; all admitted without a shield): invalid-action masking in
+        # the sampling, the log-probabilities and the entropy, so that the action taken is the one executed.
+        self.shielded = self.world.shield != "off"
+        self.masks = torch.ones((T, R, N_ACTIONS), dtype=torch.bool)
         self.world.reset()  # (and its traffic, the movers)
         self.next_obs = torch.from_numpy(self.stack.push(self.world.observe().reshape(R, -1)).copy())
         self.recent: list[tuple[int, int]] = []  # (outcome code, length) of episodes since the last log
@@ -130,6 +134,9 @@ class PPO:
             with torch.no_grad(), self._precision():
                 logits = self.model.logits(self.next_obs).float()
                 self.values[t] = self.model.value(self.next_obs)
+            if self.shielded:
+                self.masks[t] = torch.from_numpy(world.action_mask.reshape(R, N_ACTIONS))
+                logits = masked_logits(logits, self.masks[t])
             action = sample_actions(logits, self.generator)
             self.logprobs[t] = torch.log_softmax(logits, -1).gather(1, action[:, None]).squeeze(1)
             self.actions[t] = action
@@ -185,6 +192,7 @@ class PPO:
                 group["lr"] = frac * cfg.learning_rate
         adv, ret = self.advantages()
         b_obs = self.obs.reshape(-1, self.obs.shape[-1])[keep]
+        b_mask = self.masks.reshape(-1, N_ACTIONS)[keep] if self.shielded else None
         b_act, b_logp = self.actions.reshape(-1)[keep], self.logprobs.reshape(-1)[keep]
         b_adv, b_ret, b_val = adv.reshape(-1)[keep], ret.reshape(-1)[keep], self.values.reshape(-1)[keep]
         n = b_obs.shape[0]
@@ -199,6 +207,8 @@ class PPO:
                 with self._precision():
                     logits = self.model.logits(x).float()
                     value = self.model.value(x).float()
+                if b_mask is not None:
+                    logits = masked_logits(logits, b_mask[idx])
                 logp_all = torch.log_softmax(logits, -1)
                 logp = logp_all.gather(1, b_act[idx, None]).squeeze(1)
                 entropy = -(logp_all.exp() * logp_all).sum(-1).mean()

@@ -23,11 +23,24 @@ when the judge's window closes (the range leaves the encounter range, a ship lea
 
 from __future__ import annotations
 
+import numpy as np
+
 from marine_pz.core.jit import kernel
 from marine_pz.rules.encounters import RELEASE_DCPA, RELEASE_TCPA, RISK_STEPS, course_at_onset
 from marine_pz.rules.geometry import CROSSING, GIVE_WAY, HEAD_ON, KEEPS_CLEAR, OVERTAKEN, OVERTAKING
+from marine_pz.rules.tracker import JudgeTracker
 
-__all__ = ["DUTY_NAMES", "GIVE_WAY_DUTY", "HOLD", "HOLD_ENDS", "NO_PORT", "RELEASES", "duty_names", "step_duties"]
+__all__ = [
+    "DUTY_NAMES",
+    "GIVE_WAY_DUTY",
+    "HOLD",
+    "HOLD_ENDS",
+    "NO_PORT",
+    "RELEASES",
+    "current_duties",
+    "duty_names",
+    "step_duties",
+]
 
 HOLD, NO_PORT, GIVE_WAY_DUTY = 1, 2, 4
 """The duty bits of a pair (a crossing stand-on ship holds and turns no further to port: both bits)."""
@@ -42,6 +55,37 @@ HOLD_ENDS = ("opening", "window")
 def duty_names(bits: int) -> tuple[str, ...]:
     """The names of the duties in a bit mask, in :data:`DUTY_NAMES` order."""
     return tuple(name for i, name in enumerate(DUTY_NAMES) if int(bits) >> i & 1)
+
+
+def current_duties(
+    tracker: JudgeTracker, release: str = "confirmed", hold_end: str = "window"
+) -> dict[str, np.ndarray]:
+    """The duties of every (own, other) pair of a judge's tracker at its last step (:func:`step_duties`).
+
+    Args:
+        tracker: the judge's tracker, after its :meth:`~marine_pz.rules.tracker.JudgeTracker.update` (or restart)
+            of the step.
+        release: ``"confirmed"`` or ``"anticipated"`` (:data:`RELEASES`).
+        hold_end: ``"opening"`` or ``"window"`` (:data:`HOLD_ENDS`).
+
+    Returns:
+        ``(E, J, N)`` arrays: ``kind`` (int8 duty bits), ``k0`` (the onset), ``psi_ref`` (deg), ``speed_ref``
+        (m/s) and ``confirmed`` (bool).
+    """
+    if release not in RELEASES or hold_end not in HOLD_ENDS:
+        raise ValueError(f"release must be one of {RELEASES} and hold_end one of {HOLD_ENDS}, got {release!r}, "
+                         f"{hold_end!r}")  # fmt: skip
+    enc, shape = tracker.encounters, tracker.shape
+    out = {"kind": np.zeros(shape, np.int8), "k0": np.zeros(shape, np.int64), "psi_ref": np.zeros(shape),
+           "speed_ref": np.zeros(shape), "confirmed": np.zeros(shape, bool)}  # fmt: skip
+    if tracker.t < 0:
+        return out
+    ring, own = enc.pair, enc.own
+    step_duties(tracker.t, enc.ring, enc.p, release == "anticipated", hold_end == "window", ring["r"], ring["tcpa"],
+                ring["dcpa"], ring["role"], ring["contig"], own["heading"], own["speed"], own["own_ok"], enc.duty,
+                enc.run, enc.active, enc.closing, enc.role, enc.k0, enc.psi_ref, enc.speed0, enc.k_rel, out["kind"],
+                out["k0"], out["psi_ref"], out["speed_ref"], out["confirmed"])  # fmt: skip
+    return out
 
 
 @kernel

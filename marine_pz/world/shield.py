@@ -33,7 +33,7 @@ import numpy as np
 from marine_pz.core.dynamics import apply_action, nomoto
 from marine_pz.core.jit import DEG, kernel
 from marine_pz.core.jit import wrap180 as wrap180_scalar
-from marine_pz.rules.duties import GIVE_WAY_DUTY, HOLD, NO_PORT, duty_names, step_duties
+from marine_pz.rules.duties import GIVE_WAY_DUTY, HOLD, NO_PORT, current_duties, duty_names
 from marine_pz.rules.encounters import COURSE_TOL, DELAY, MAX_PORT, SPEED_TOL
 
 __all__ = ["Shielding", "shield_constants", "shield_masks"]
@@ -75,12 +75,7 @@ class Shielding:
         self._emergency = np.zeros((E, cols.size), dtype=bool)
         self._best = np.zeros((E, cols.size), dtype=np.int64)
         self._shield_p = shield_constants(self.config)
-        self.duties = self.executed_duties = self._no_duties()
-
-    def _no_duties(self) -> dict[str, np.ndarray]:
-        shape = self.judge.shape
-        return {"kind": np.zeros(shape, np.int8), "k0": np.zeros(shape, np.int64), "psi_ref": np.zeros(shape),
-                "speed_ref": np.zeros(shape), "confirmed": np.zeros(shape, bool)}  # fmt: skip
+        self.duties = self.executed_duties = current_duties(self.judge)  # none before the first reset
 
     @property
     def action_mask(self) -> np.ndarray | None:
@@ -97,13 +92,7 @@ class Shielding:
         if self.shield == "off":
             return
         sh, enc = self.config.shield, self.judge.encounters
-        d = self.duties = self._no_duties()
-        ring, own = enc.pair, enc.own
-        step_duties(self.judge.t, enc.ring, enc.p, sh.shield_release == "anticipated", sh.shield_hold_end == "window",
-                    ring["r"], ring["tcpa"], ring["dcpa"], ring["role"], ring["contig"], own["heading"], own["speed"],
-                    own["own_ok"], enc.duty, enc.run, enc.active, enc.closing, enc.role, enc.k0, enc.psi_ref,
-                    enc.speed0, enc.k_rel, d["kind"], d["k0"], d["psi_ref"], d["speed_ref"],
-                    d["confirmed"])  # fmt: skip
+        d = self.duties = current_duties(self.judge, sh.shield_release, sh.shield_hold_end)
         rows = self._shield_own
         moving = np.concatenate([self.alive, np.ones((self.n_envs, self.n_movers), bool)], axis=1)
         shield_masks(self.judge.t, self.x, self.y, self.heading, self.speed, self.rudder, self.rate, moving,

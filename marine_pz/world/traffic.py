@@ -39,6 +39,10 @@ class TrafficWorld(Protocol):
     """The config whose grid the movers see."""
     rng: np.random.Generator
     """The world's one random generator."""
+    shield: str
+    """The shield's mode (``EnvConfig.shield``): ``"off"``, ``"mask"`` or ``"enforce"``."""
+    mover_action_mask: np.ndarray | None
+    """``(E, P, 5)`` bool, the actions the shield admits for each policy mover's next action (None: no shield)."""
 
     def observe_movers(self) -> np.ndarray:
         """``(E, P, C)`` float32 collision grids of the policy movers."""
