@@ -8,7 +8,10 @@ RLlib's ``ParallelPettingZooEnv``, registered with ``register_env`` and built fr
 fields in every env runner (each a Ray actor, on any node of the cluster), all ships mapped to one RLModule.
 ``--address`` joins an existing Ray cluster (``ray.init(address=...)``); without it a local Ray instance with
 ``--num-env-runners + 1`` CPUs is started. After training, the shared policy is played greedily on the
-ParallelEnv and judged with the project's outcome rates. Needs ``pip install "marine_pz[rllib]"``.
+ParallelEnv and judged with the project's outcome rates. ``--shield mask`` trains under the Rules' shield
+(SPEC §11): the env's dict observations (``mask_observations=True``: ``"observations"`` and ``"action_mask"``,
+the keys of RLlib's action-masking module) go to RLlib's ``ActionMaskingTorchRLModule``, which never samples a
+masked action. Needs ``pip install "marine_pz[rllib]"``.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from outcome_rates import add_eval_arguments, add_run_arguments, add_world_argum
 from ray.rllib.algorithms.ppo import PPOConfig
 from ray.rllib.core.columns import Columns
 from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
+from ray.rllib.core.rl_module.rl_module import RLModuleSpec
 from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 from ray.rllib.utils.metrics import ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME, NUM_EPISODES_LIFETIME
 from ray.tune.registry import register_env
@@ -61,6 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch-size", type=int, default=4000, help="train_batch_size_per_learner (env steps)")
     p.add_argument("--minibatch-size", type=int, default=500, help="PPO minibatch size")
     p.add_argument("--num-epochs", type=int, default=4, help="PPO epochs per iteration")
+    p.add_argument("--shield", choices=["off", "mask"], default="off",
+                   help="mask: train under the Rules' shield, with RLlib's action-masking RLModule")  # fmt: skip
     add_eval_arguments(p, 25, "world episodes", torch_threads=False)
     return p
 
@@ -74,13 +80,20 @@ def main() -> None:
     register_env(ENV_NAME, make_env)
     env_config = {"n_agents": args.n_agents, "n_movers": args.n_movers, "n_static": args.n_static,
                   "max_steps": args.max_steps}  # fmt: skip
+    model = DefaultModelConfig(fcnet_hiddens=[128, 128])
+    module = None
+    if args.shield == "mask":
+        from ray.rllib.examples.rl_modules.classes.action_masking_rlm import ActionMaskingTorchRLModule
+
+        env_config.update(shield="mask", mask_observations=True)
+        module = RLModuleSpec(module_class=ActionMaskingTorchRLModule, model_config=model)
 
     config = (
         PPOConfig()
         .environment(ENV_NAME, env_config=env_config)
         .env_runners(num_env_runners=args.num_env_runners)
         .multi_agent(policies={POLICY}, policy_mapping_fn=lambda agent_id, episode, **kwargs: POLICY)
-        .rl_module(model_config=DefaultModelConfig(fcnet_hiddens=[128, 128]))
+        .rl_module(model_config=model, rl_module_spec=module)
         .training(
             train_batch_size_per_learner=args.batch_size,
             minibatch_size=args.minibatch_size,
@@ -101,15 +114,26 @@ def main() -> None:
     print(f"trained RLlib PPO, one policy for {args.n_agents} ships, {args.num_env_runners} env runners: "
           f"{sampled} env steps, {episodes} episodes, in {iterations} iterations, {seconds:.1f} s")  # fmt: skip
 
-    module = algo.get_module(POLICY)
+    module = algo.get_module(POLICY)  # the trained RLModule (with --shield mask, RLlib's action-masking one)
 
-    def act(obs: dict[str, np.ndarray]) -> dict[str, int]:
+    outside = []
+
+    def act(obs: dict) -> dict[str, int]:
+        if args.shield == "mask":  # the dict observations, batched key by key
+            batch = {k: torch.from_numpy(np.stack([o[k] for o in obs.values()])) for k in ("observations",
+                                                                                            "action_mask")}  # fmt: skip
+        else:
+            batch = torch.from_numpy(np.stack(list(obs.values())))
         with torch.no_grad():
-            out = module.forward_inference({Columns.OBS: torch.from_numpy(np.stack(list(obs.values())))})
+            out = module.forward_inference({Columns.OBS: batch})
         actions = out[Columns.ACTION_DIST_INPUTS].argmax(-1).tolist()  # greedy
+        if args.shield == "mask":
+            outside.extend(int(not o["action_mask"][a]) for o, a in zip(obs.values(), actions, strict=True))
         return dict(zip(obs, actions, strict=True))
 
     outcomes, steps = play(marine_pz.parallel_env(**env_config), act, args.eval_episodes, args.eval_seed)
+    if args.shield == "mask":
+        print(f"shield: {sum(outside)} of {len(outside)} greedy actions outside their mask")
     print(outcome_line(outcomes, steps, args.min_steps))
     algo.stop()
     ray.shutdown()

@@ -48,6 +48,16 @@ def test_sb3_single_ship():
     check_evaluation(out, episodes=2)
 
 
+def test_sb3_maskable_ppo_with_the_shields_masks():
+    out = run_example("sb3_maskable_shield.py", "--total-steps", "256", "--n-envs", "2", "--n-steps", "64",
+                      "--batch-size", "64", *EVAL_ARGS)  # fmt: skip
+    steps = re.search(r"trained MaskablePPO on marine_pz/SingleShip-v0 with shield='mask': (\d+) steps", out)
+    assert steps and int(steps.group(1)) >= 256, out
+    masks = re.search(r"masks: (\d+) of (\d+) evaluation steps restricted by the shield, (\d+) actions outside", out)
+    assert masks and int(masks.group(2)) > 0 and int(masks.group(3)) == 0, out
+    check_evaluation(out, episodes=2)
+
+
 def test_sb3_supersuit_shared():
     # 320 steps per slot: every world finishes at least one episode (max_steps 300) while training.
     out = run_example("sb3_supersuit_shared.py", "--total-steps", "2560", "--n-steps", "320", "--batch-size", "640",
@@ -65,6 +75,15 @@ def test_rllib_shared_policy_with_two_env_runners():
     assert m and int(m.group(1)) >= 200 and int(m.group(2)) >= 2 and int(m.group(3)) == 1, out
     r = check_evaluation(out, episodes=2 * 4)
     assert r["length"] <= 30
+
+
+def test_rllib_shared_policy_under_the_shields_masks():
+    out = run_example("rllib_shared_policy.py", "--total-steps", "200", "--num-env-runners", "1",
+                      "--batch-size", "200", "--minibatch-size", "100", "--num-epochs", "1", "--max-steps", "30",
+                      "--shield", "mask", *EVAL_ARGS)  # fmt: skip
+    m = re.search(r"shield: (\d+) of (\d+) greedy actions outside their mask", out)
+    assert m and int(m.group(1)) == 0 and int(m.group(2)) > 0, out
+    check_evaluation(out, episodes=2 * 4)
 
 
 def test_torchrl_shared_policy():
