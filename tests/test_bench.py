@@ -20,6 +20,8 @@ FIGURES = (
     "mpe2_simple_spread_agent_steps_per_s",
     "vmas_navigation_agent_steps_per_s",
 )
+PEERS = FIGURES[-2:]
+"""The peer simulators' figures (the ``bench`` extra)."""
 TIMEOUT_S = 300
 
 
@@ -76,7 +78,7 @@ def test_missing_peer_is_null_with_a_note() -> None:
         "from marine_pz.bench import main\n"
         "main(sys.argv[1:])"
     )
-    peers = FIGURES[3:]
+    peers = PEERS
     only = [arg for peer in peers for arg in ("--only", peer)]
     proc = _run("-c", code, "--json", "--seconds", "0.1", *only)
     result = _last_json(proc)
@@ -91,7 +93,7 @@ def test_incompatible_peer_is_an_error_naming_it() -> None:
         "from marine_pz.bench import main\n"
         "main(sys.argv[1:])"
     )
-    proc = _spawn("-c", code, "--json", "--seconds", "0.1", "--only", FIGURES[3])
+    proc = _spawn("-c", code, "--json", "--seconds", "0.1", "--only", PEERS[0])
     assert proc.returncode != 0
     assert "mpe2 is installed but cannot be used" in proc.stderr
     assert "simple_spread_v3" in proc.stderr

@@ -130,7 +130,10 @@ class MarineParallelEnv(ParallelEnv):
     (``None`` until the agent's episode ends, then ``goal``, ``wall``, ``static``, ``ship`` or ``timeout``),
     ``steps`` (the agent's episode length so far) and ``colregs``: the COLREG class (``head_on``,
     ``overtaking``, ``give_way``, ``stand_on`` or ``None``) of every other ship within the horizon, by name
-    (``ship_i`` for agents, ``mover_j`` for movers).
+    (``ship_i`` for agents, ``mover_j`` for movers). With a shield (``shield="mask"`` or ``"enforce"``, SPEC §11):
+    ``action_mask``, the int8 ``(5,)`` mask of the agent's next action (1 = admitted), for every live agent from
+    ``reset`` on; and after a step ``shield``: ``overridden``, ``outside_mask`` and ``emergency`` of the action
+    just executed, and the ``duties`` behind its mask (``other``, ``duty``, ``psi_ref``, ``speed_ref``).
 
     ## Arguments
     ``marine_pz.parallel_env(scenario=None, render_mode=None, **config_fields)``. ``scenario``: a dict or the
@@ -180,6 +183,13 @@ class MarineParallelEnv(ParallelEnv):
     | colreg_penalty | 0 | | COLREG shaping (not in the paper): ``-colreg_penalty`` per violation the judge charges |
     | fair_start | multi_agent | | no agent starts at risk of collision with another ship (SPEC §10) |
     | encounter_range, risk_tcpa, risk_dcpa, ... | 120, 60, 39, ... | m, s | the COLREG judge (``JudgeConfig``) |
+    | shield | off | | the Rules' shield (SPEC §11): ``off``, ``mask`` or ``enforce`` |
+    | shield_course_margin, shield_speed_margin | 2, 0.1 | deg, m/s | taken off the judge's tolerances |
+    | shield_emergency_horizon | 10 | steps | the emergency rule's look-ahead |
+    | shield_release, shield_hold_end, shield_give_way | confirmed, window, False | | docs/shield.md |
+
+    ``mask_observations=True``: each observation a dict of ``"observations"`` (the grid) and ``"action_mask"``
+    (int8 ``Box(0, 1, (5,))``; all ones without a shield), the convention of RLlib's action-masking module.
 
     An unknown field raises ``TypeError`` naming it; an invalid value raises ``ValueError`` naming the field.
 

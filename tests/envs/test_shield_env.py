@@ -75,16 +75,16 @@ def test_the_gymnasium_env_offers_action_masks_and_the_dict_observation():
     plain = gymnasium.make(marine_pz.SINGLE_SHIP_ID, shield="mask", n_movers=5, n_static=3)
     check_env(plain.unwrapped)
     rng, restricted = np.random.default_rng(4), 0
-    obs, info = plain.reset(seed=5)
+    _, info = plain.reset(seed=5)
     for _ in range(600):
         masks = plain.unwrapped.action_masks()
         assert masks.dtype == bool and masks.shape == (5,)
         np.testing.assert_array_equal(masks, info["action_mask"].astype(bool))
         restricted += not masks.all()
-        obs, _, term, trunc, info = plain.step(int(rng.integers(5)))
+        _, _, term, trunc, info = plain.step(int(rng.integers(5)))
         if term or trunc:
             assert plain.unwrapped.action_masks().all()  # no mask after the end: every action
-            obs, info = plain.reset()
+            _, info = plain.reset()
     assert restricted > 0
     off = gymnasium.make(marine_pz.SINGLE_SHIP_ID)
     off.reset(seed=0)

@@ -51,23 +51,23 @@ def branch(world: World, first: int, steps: int = 60) -> set[str]:
     return set().union(*(r.violations for r in records)) & SHIELDED
 
 
-@pytest.mark.parametrize(
-    ("own", "other", "duty"),
-    [
-        # Being overtaken (hold): ship 0 turning to starboard, mover 0 coming up slowly from astern (the give-way
-        # ship is not plainly failing for 10 s: no release before the course checks).
-        ({"x": 175, "y": 100, "heading": 0, "speed": 1.5, "rudder": 15}, {"x": 175, "y": 60, "heading": 0,
-                                                                          "speed": 3}, "hold"),  # fmt: skip
-        # Head-on (no port turn): ship 0 turning to port, mover 0 ahead on a reciprocal course.
-        ({"x": 175, "y": 100, "heading": 0, "speed": 3, "rudder": -15}, {"x": 175, "y": 200, "heading": 180,
-                                                                          "speed": 3}, "no_port"),  # fmt: skip
-        # Crossing stand-on (hold and no port turn): mover 0 from the port bow.
-        ({"x": 175, "y": 100, "heading": 0, "speed": 3, "rudder": 15}, {"x": 105, "y": 170, "heading": 90,
-                                                                         "speed": 3}, "hold"),  # fmt: skip
-        ({"x": 175, "y": 100, "heading": 0, "speed": 3, "rudder": -15}, {"x": 105, "y": 170, "heading": 90,
-                                                                          "speed": 3}, "no_port"),  # fmt: skip
-    ],
-)
+NORTH_RIGHT = {"x": 175, "y": 100, "heading": 0, "speed": 3, "rudder": 15}
+"""Ship 0 northbound at 3 m/s, turning to starboard at 15° of rudder; ``NORTH_LEFT`` to port."""
+NORTH_LEFT = {**NORTH_RIGHT, "rudder": -15}
+FROM_PORT = {"x": 105, "y": 170, "heading": 90, "speed": 3}
+"""A mover from ship 0's port bow on a collision course: ship 0 stands on (hold, and no turn to port)."""
+CASES = {
+    # Being overtaken (hold): ship 0 slow and turning to starboard, mover 0 coming up slowly from astern (the
+    # give-way ship is not plainly failing for 10 s: no release before the course checks).
+    "overtaken_hold": ({**NORTH_RIGHT, "speed": 1.5}, {"x": 175, "y": 60, "heading": 0, "speed": 3}, "hold"),
+    # Head-on (no port turn): ship 0 turning to port, mover 0 ahead on a reciprocal course.
+    "head_on_no_port": (NORTH_LEFT, {"x": 175, "y": 200, "heading": 180, "speed": 3}, "no_port"),
+    "crossing_hold": (NORTH_RIGHT, FROM_PORT, "hold"),
+    "crossing_no_port": (NORTH_LEFT, FROM_PORT, "no_port"),
+}
+
+
+@pytest.mark.parametrize(("own", "other", "duty"), CASES.values(), ids=CASES)
 def test_the_mask_admits_exactly_the_actions_the_judge_does_not_punish(own, other, duty):
     world = scenario_world(own, other)
     assert duty in {d for _, d, _, _ in world.shield_duties(0, 0, executed=False)}
@@ -111,9 +111,7 @@ def test_a_held_course_into_a_wall_lifts_the_mask_and_counts_the_emergency():
 
 
 def test_enforce_replaces_an_action_outside_the_mask_by_the_shields_own():
-    own, other = {"x": 175, "y": 100, "heading": 0, "speed": 3, "rudder": 15}, {"x": 105, "y": 170, "heading": 90,
-                                                                                "speed": 3}  # fmt: skip
-    world = scenario_world(own, other, shield="enforce")
+    world = scenario_world(NORTH_RIGHT, FROM_PORT, shield="enforce")
     mask = world.action_mask[0, 0].copy()
     wrong = int(np.flatnonzero(~mask)[0])
     best = int(world._best[0, 0])
