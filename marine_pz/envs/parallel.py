@@ -370,6 +370,7 @@ class MarineParallelEnv(ParallelEnv):
         duties behind its mask."""
         w, names = self.world, self.world.ship_names
         mask, alive = w.action_mask[0].astype(np.int8), w.alive[0]
+        duties = w.shield_duties_of_env(0) if result is not None else None
         for a, info in infos.items():
             i = self._index[a]
             if alive[i]:
@@ -381,7 +382,7 @@ class MarineParallelEnv(ParallelEnv):
                     "emergency": bool(result.emergency[0, i]),
                     "duties": [
                         {"other": names[n], "duty": kind, "psi_ref": psi, "speed_ref": speed}
-                        for n, kind, psi, speed in w.shield_duties(0, i)
+                        for n, kind, psi, speed in duties[i]
                     ],
                 }
 

@@ -162,8 +162,9 @@ class Encounters:
 
     def retire(self, done: np.ndarray) -> None:
         """The encounters ``done`` ((E, J, N) bool: closed, their verdict final) leave the running ones."""
-        self.active[done] = False
-        self.closing[done] = False
+        if done.any():
+            self.active[done] = False
+            self.closing[done] = False
 
 
 @kernel

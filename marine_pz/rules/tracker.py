@@ -96,6 +96,7 @@ class JudgeTracker:
         self.encounters = Encounters(*self.shape, config, jump)
         self.marks = {name: np.zeros(self.shape, kind) for name, kind in MARK_FIELDS.items()}
         self.t = -1
+        self._no_closed: JudgedEncounters | None = None
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, np.ndarray]:
@@ -176,6 +177,13 @@ class JudgeTracker:
         return StepVerdicts(charged=charged, closed=closed)
 
     def _closed(self, done: np.ndarray) -> JudgedEncounters:
+        if not done.any():  # most steps close nothing: one empty record, without a gather per field
+            if self._no_closed is None:
+                self._no_closed = self._gather(done)
+            return self._no_closed
+        return self._gather(done)
+
+    def _gather(self, done: np.ndarray) -> JudgedEncounters:
         enc = self.encounters
         e, j, n = np.nonzero(done)
         released = enc.k_rel[done]

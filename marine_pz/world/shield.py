@@ -43,6 +43,7 @@ _COURSE_HORIZON = 8
 """Prediction steps that cover a full rudder centred (20° at 5° a step) and the rate's decay after it."""
 _RUDDER_STEP, _DT = 3, 8  # marine_pz.core.dynamics.dynamics_constants() indices
 _TOL = 1e-9  # (deg) an excess below this is none: float rounding of a heading kept exactly
+_NAMES_OF_BITS = [duty_names(bits) for bits in range(8)]
 
 
 def shield_constants(config) -> np.ndarray:
@@ -75,6 +76,7 @@ class Shielding:
         self._emergency = np.zeros((E, cols.size), dtype=bool)
         self._best = np.zeros((E, cols.size), dtype=np.int64)
         self._shield_p = shield_constants(self.config)
+        self._moving_now = np.ones((E, N), dtype=bool)  # the moving ships in the world: [:, :A] = alive
         self.duties = self.executed_duties = current_duties(self.judge)  # none before the first reset
 
     @property
@@ -93,27 +95,41 @@ class Shielding:
             return
         sh, enc = self.config.shield, self.judge.encounters
         d = self.duties = current_duties(self.judge, sh.shield_release, sh.shield_hold_end)
-        rows = self._shield_own
-        moving = np.concatenate([self.alive, np.ones((self.n_envs, self.n_movers), bool)], axis=1)
-        shield_masks(self.judge.t, self.x, self.y, self.heading, self.speed, self.rudder, self.rate, moving,
-                     self._shield_cols, self.static_x, self.static_y, self._dynamics, enc.p, self._shield_p,
-                     d["kind"][:, rows], d["k0"][:, rows], d["psi_ref"][:, rows], d["speed_ref"][:, rows],
-                     self._mask, self._emergency, self._best)  # fmt: skip
+        self._moving_now[:, : self.n_agents] = self.alive
+        shield_masks(self.judge.t, self.x, self.y, self.heading, self.speed, self.rudder, self.rate, self._moving_now,
+                     self._shield_cols, self._shield_own, self.static_x, self.static_y, self._dynamics, enc.p,
+                     self._shield_p, d["kind"], d["k0"], d["psi_ref"], d["speed_ref"], self._mask, self._emergency,
+                     self._best)  # fmt: skip
 
     def _shield_actions(self, actions: np.ndarray, mover_actions: np.ndarray) -> tuple[np.ndarray, ...]:
         """The actions of a step checked against the masks: ``(actions, mover_actions, overridden, outside_mask,
         emergency)``, the actions replaced by the shield's own where outside the mask under ``enforce``; the
         flags are ``(E, A)`` for the agents (finished agents: all False)."""
-        A = self.n_agents
         self.executed_duties = self.duties
-        chosen = np.concatenate([actions, mover_actions], axis=1)
-        outside = ~np.take_along_axis(self._mask, chosen[..., None], axis=-1)[..., 0]
-        outside[:, :A] &= self.alive
-        if self.shield == "enforce" and outside.any():
-            chosen = np.where(outside, self._best, chosen)
-            actions, mover_actions = chosen[:, :A], chosen[:, A:]
-        overridden = outside[:, :A] if self.shield == "enforce" else np.zeros_like(outside[:, :A])
-        return actions, mover_actions, overridden, outside[:, :A], self._emergency[:, :A] & self.alive
+        shape = self.alive.shape
+        actions, mover_actions = actions.copy(), mover_actions.copy()
+        overridden, outside, emergency = np.empty(shape, bool), np.empty(shape, bool), np.empty(shape, bool)
+        apply_masks(self._mask, self._best, self._emergency, self.alive, actions, mover_actions,
+                    self.shield == "enforce", overridden, outside, emergency)  # fmt: skip
+        return actions, mover_actions, overridden, outside, emergency
+
+    def shield_duties_of_env(self, env: int, executed: bool = True) -> list[list[tuple[int, str, float, float]]]:
+        """:meth:`shield_duties` of every agent of environment ``env`` at once (one list per agent)."""
+        out: list[list[tuple[int, str, float, float]]] = [[] for _ in range(self.n_agents)]
+        if self.shield == "off":
+            return out
+        d = self.executed_duties if executed else self.duties
+        kind = d["kind"][env]
+        if not kind.any():
+            return out
+        agents, others = np.nonzero(kind[self._shield_own[: self.n_agents]])
+        if agents.size:
+            rows = self._shield_own[agents]
+            psi, speed = d["psi_ref"][env, rows, others].tolist(), d["speed_ref"][env, rows, others].tolist()
+            bits = kind[rows, others].tolist()
+            for a, n, b, p, v in zip(agents.tolist(), others.tolist(), bits, psi, speed, strict=True):
+                out[a].extend((n, name, p, v) for name in _NAMES_OF_BITS[b])
+        return out
 
     def shield_duties(self, env: int, agent: int, executed: bool = True) -> list[tuple[int, str, float, float]]:
         """The duties of agent ``agent`` of environment ``env`` toward each moving ship: ``(other ship index,
@@ -131,12 +147,33 @@ class Shielding:
 
 
 @kernel
-def shield_masks(t, x, y, heading, speed, rudder, rate, moving, cols, static_x, static_y, dyn, jp, sp, kind, duty_k0,
-                 duty_psi, duty_speed, mask, emergency, best):  # fmt: skip
-    """The masks of the ships at moving-ship indices ``cols`` (own index o of the duties ``(E, J, N)`` is ship
-    ``cols[o]``) after step ``t``: writes ``mask`` ((E, O, 5) bool), ``emergency`` ((E, O) bool) and ``best``
-    ((E, O) int64, the shield's action). ``moving`` (E, N): the moving ships in the world; a ship not in it gets
-    every action. ``dyn``, ``jp``, ``sp``: the dynamics', the judge's and the shield's constants."""
+def apply_masks(mask, best, emergency, alive, actions, mover_actions, enforce, overridden, outside, flagged):
+    """The actions of a step against the masks, in place: under ``enforce`` an action outside its mask becomes
+    the shield's ``best``; writes the agents' ``(E, A)`` ``overridden``, ``outside`` and ``flagged`` (emergency)
+    flags (a finished agent: all False)."""
+    E, A = actions.shape
+    for e in range(E):
+        for o in range(mask.shape[1]):
+            if o < A:
+                a = actions[e, o]
+                out = alive[e, o] and not mask[e, o, a]
+                outside[e, o], flagged[e, o] = out, alive[e, o] and emergency[e, o]
+                overridden[e, o] = out and enforce
+                if out and enforce:
+                    actions[e, o] = best[e, o]
+            else:
+                a = mover_actions[e, o - A]
+                if enforce and not mask[e, o, a]:
+                    mover_actions[e, o - A] = best[e, o]
+
+
+@kernel
+def shield_masks(t, x, y, heading, speed, rudder, rate, moving, cols, rows, static_x, static_y, dyn, jp, sp, kind,
+                 duty_k0, duty_psi, duty_speed, mask, emergency, best):  # fmt: skip
+    """The masks of the ships at moving-ship indices ``cols`` (shielded ship o is own ship ``rows[o]`` of the
+    duties ``(E, J, N)``) after step ``t``: writes ``mask`` ((E, O, 5) bool), ``emergency`` ((E, O) bool) and
+    ``best`` ((E, O) int64, the shield's action). ``moving`` (E, N): the moving ships in the world; a ship not in
+    it gets every action. ``dyn``, ``jp``, ``sp``: the dynamics', the judge's and the shield's constants."""
     E, O = mask.shape[0], mask.shape[1]
     N = x.shape[1]
     S = static_x.shape[1]
@@ -157,7 +194,7 @@ def shield_masks(t, x, y, heading, speed, rudder, rate, moving, cols, static_x, 
     danger = np.empty(N_ACTIONS, np.bool_)
     for e in range(E):
         for o in range(O):
-            c = cols[o]
+            c, j = cols[o], rows[o]
             emergency[e, o], best[e, o] = False, 0
             if not moving[e, c]:
                 for a in range(N_ACTIONS):
@@ -169,11 +206,11 @@ def shield_masks(t, x, y, heading, speed, rudder, rate, moving, cols, static_x, 
                 excess[a], cost[a] = 0.0, 0.0
             restricted = False
             for n in range(N):
-                bits = kind[e, o, n]
+                bits = kind[e, j, n]
                 if bits == 0:
                     continue
-                psi, s_ref = duty_psi[e, o, n], duty_speed[e, o, n]
-                first = duty_k0[e, o, n] + int(jp[DELAY]) - (t + 1)  # the first checked prediction step
+                psi, s_ref = duty_psi[e, j, n], duty_speed[e, j, n]
+                first = duty_k0[e, j, n] + int(jp[DELAY]) - (t + 1)  # the first checked prediction step
                 for a in range(N_ACTIONS):
                     if bits & HOLD:
                         worst, farthest = 0.0, 0.0

@@ -305,9 +305,8 @@ class World(Spawning, Observing, Shielding):
         ended = self.just_ended
         violations = None
         if self.judge is not None:
-            counts = self._judge_step(alive, ended, env_done)
-            if self.config.episode.colreg_penalty > 0:
-                violations = counts
+            violations = self._judge_step(alive, ended, env_done)
+            if violations is not None:
                 reward = reward - np.float32(self.config.episode.colreg_penalty) * violations.astype(np.float32)
         result = StepResult(
             reward=reward,
@@ -341,9 +340,10 @@ class World(Spawning, Observing, Shielding):
             gx, gy = self._new_mover_goals(x[reached][None], y[reached][None])
             self.mover_goal_x[reached], self.mover_goal_y[reached] = gx[0], gy[0]
 
-    def _judge_step(self, alive: np.ndarray, ended: np.ndarray, env_done: np.ndarray) -> np.ndarray:
+    def _judge_step(self, alive: np.ndarray, ended: np.ndarray, env_done: np.ndarray) -> np.ndarray | None:
         """Give the judge the state after the move; ``(E, A)`` int32 count of the violations it charged to each
-        agent in this step (kept, per pair, in :attr:`colreg_charges`).
+        agent in this step (kept, per pair, in :attr:`colreg_charges`), None without a COLREG penalty (the judge
+        then runs for the shield alone).
 
         The judge sees the steps the evaluation records: the initial state of every episode (:meth:`reset`)
         and the state after every step, in which a ship that ends is present for the last time. A reset
@@ -357,6 +357,8 @@ class World(Spawning, Observing, Shielding):
         if self.auto_reset == "env":
             leaving |= env_done[:, None]  # the movers of a finished environment are drawn anew
         verdicts = self.judge.update(self._ship_states(), present, leaving)
+        if self.config.episode.colreg_penalty <= 0:
+            return None
         self.colreg_charges = verdicts.charged[:, :A]
         return verdicts.counts()[:, :A].astype(np.int32)
 

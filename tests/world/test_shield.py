@@ -88,7 +88,8 @@ def test_a_mask_is_never_empty_where_duties_conflict():
     kind = np.array([[[0, HOLD, HOLD]]], np.int8)
     psi = np.array([[[0.0, 9.0, -9.0]]])
     mask, emergency, best = np.empty((1, 1, 5), bool), np.empty((1, 1), bool), np.empty((1, 1), np.int64)
-    shield_masks(10, x, y, heading, speed, zeros, zeros, np.ones((1, 3), bool), np.array([0]), zeros[:, :0],
+    ship = np.array([0])  # ship 0 is own ship 0
+    shield_masks(10, x, y, heading, speed, zeros, zeros, np.ones((1, 3), bool), ship, ship, zeros[:, :0],
                  zeros[:, :0], dyn, jp, sp, kind, np.zeros((1, 1, 3), np.int64), psi, np.full((1, 1, 3), 3.0), mask,
                  emergency, best)  # fmt: skip
     assert mask[0, 0].tolist() == [True, False, False, False, False]
