@@ -127,8 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def env_overrides(args: argparse.Namespace) -> dict:
-    """The ``--shield`` mode and the ``--env FIELD=VALUE`` fields, as flat config fields."""
-    fields: dict = {} if args.shield == "off" else {"shield": args.shield}
+    """The ``--shield`` mode and the ``--env FIELD=VALUE`` fields, as flat config fields (the mode always: a
+    checkpoint trained under the shield evaluates without it under ``--shield off``)."""
+    fields: dict = {"shield": args.shield}
     try:
         fields.update(parse_overrides(args.env))
         EnvConfig.from_flat(**fields)
