@@ -35,7 +35,8 @@ import time
 
 import numpy as np
 
-from marine_pz.core.config import SHIELD_MODES, EnvConfig, parse_overrides
+from marine_pz.core.config import SHIELD_MODES, EnvConfig
+from marine_pz.core.overrides import parse_overrides
 from marine_pz.eval import (
     EVAL_SEED,
     GoalSeeker,

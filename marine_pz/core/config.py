@@ -24,7 +24,6 @@ __all__ = [
     "JudgeConfig",
     "ShieldConfig",
     "WorldConfig",
-    "parse_overrides",
 ]
 
 MOVER_BEHAVIORS = ("random", "constant", "policy")
@@ -505,34 +504,3 @@ class EnvConfig:
             for section, cls in _SECTIONS.items()
             for f in dataclasses.fields(cls)
         }
-
-
-def parse_overrides(items: list[str]) -> dict[str, Any]:
-    """Flat config fields from ``FIELD=VALUE`` strings (the command lines' ``--env``): each value a number,
-    ``true``/``false``, ``none``, or the string itself. The fields are not checked here (``EnvConfig.from_flat``
-    does).
-
-    Raises:
-        ValueError: an item without ``=`` or without a field name, named.
-    """
-    fields: dict[str, Any] = {}
-    for item in items:
-        name, sep, text = item.partition("=")
-        if not sep or not name.strip():
-            raise ValueError(f"--env takes FIELD=VALUE, got {item!r}")
-        fields[name.strip()] = _parse_value(text)
-    return fields
-
-
-def _parse_value(text: str) -> Any:
-    lowered = text.strip().lower()
-    if lowered in ("true", "false"):
-        return lowered == "true"
-    if lowered in ("none", "null"):
-        return None
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            pass
-    return text

@@ -9,7 +9,7 @@ import argparse
 import dataclasses
 import sys
 
-from marine_pz.core.config import parse_overrides
+from marine_pz.core.overrides import parse_overrides
 from marine_pz.rl.ppo import PPOConfig
 from marine_pz.rl.train import config_from_checkpoint
 
