@@ -28,6 +28,14 @@ def add_world_arguments(p: argparse.ArgumentParser, max_steps: bool = False) -> 
         p.add_argument("--max-steps", type=int, default=300, help="steps before a ship's episode is truncated")
 
 
+def add_single_ship_arguments(p: argparse.ArgumentParser) -> None:
+    """The SB3 single-ship runs: ``--density``, ``--n-envs``, ``--n-steps``, ``--batch-size``."""
+    p.add_argument("--density", type=int, default=3, help="paper density k: k static obstacles and k random movers")
+    p.add_argument("--n-envs", type=int, default=8, help="environments stepped together")
+    p.add_argument("--n-steps", type=int, default=256, help="steps per environment per PPO update")
+    p.add_argument("--batch-size", type=int, default=256, help="PPO minibatch size")
+
+
 def add_eval_arguments(
     p: argparse.ArgumentParser, episodes: int = 25, unit: str = "world episodes", torch_threads: bool = True
 ) -> None:

@@ -19,7 +19,7 @@ import time
 import gymnasium
 import numpy as np
 import torch
-from outcome_rates import add_eval_arguments, add_run_arguments, outcome_line
+from outcome_rates import add_eval_arguments, add_run_arguments, add_single_ship_arguments, outcome_line
 from sb3_contrib import MaskablePPO
 from sb3_contrib.common.maskable.utils import get_action_masks
 from stable_baselines3.common.env_util import make_vec_env
@@ -30,10 +30,7 @@ import marine_pz
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_run_arguments(p, 200_000, "environment steps")
-    p.add_argument("--density", type=int, default=3, help="paper density k: k static obstacles and k random movers")
-    p.add_argument("--n-envs", type=int, default=8, help="environments stepped together")
-    p.add_argument("--n-steps", type=int, default=256, help="steps per environment per PPO update")
-    p.add_argument("--batch-size", type=int, default=256, help="PPO minibatch size")
+    add_single_ship_arguments(p)
     add_eval_arguments(p, 100, "episodes")
     return p
 

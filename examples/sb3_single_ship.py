@@ -16,7 +16,7 @@ import time
 
 import gymnasium
 import torch
-from outcome_rates import add_eval_arguments, add_run_arguments, outcome_line
+from outcome_rates import add_eval_arguments, add_run_arguments, add_single_ship_arguments, outcome_line
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
@@ -26,10 +26,7 @@ import marine_pz
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_run_arguments(p, 200_000, "environment steps")
-    p.add_argument("--density", type=int, default=3, help="paper density k: k static obstacles and k random movers")
-    p.add_argument("--n-envs", type=int, default=8, help="environments stepped together")
-    p.add_argument("--n-steps", type=int, default=256, help="steps per environment per PPO update")
-    p.add_argument("--batch-size", type=int, default=256, help="PPO minibatch size")
+    add_single_ship_arguments(p)
     p.add_argument("--save", help="save the trained model to this path (.zip)")
     add_eval_arguments(p, 100, "episodes")
     return p

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-from marine_pz.core.dynamics import apply_action, nomoto
+from marine_pz.core.dynamics import advance, apply_action, nomoto
 from marine_pz.core.jit import DEG, kernel
 from marine_pz.core.jit import wrap180 as wrap180_scalar
 from marine_pz.rules.duties import GIVE_WAY_DUTY, HOLD, NO_PORT, current_duties, duty_names
@@ -135,16 +135,7 @@ class Shielding:
         """The duties of agent ``agent`` of environment ``env`` toward each moving ship: ``(other ship index,
         duty, ψ_ref (deg), s_ref (m/s))``, one entry per duty (``hold``, ``no_port``, ``give_way``); those behind
         the mask of the action executed last (``executed``), or behind the mask of its next action."""
-        if self.shield == "off":
-            return []
-        d = self.executed_duties if executed else self.duties
-        row = int(self._shield_own[agent])
-        out = []
-        for n in np.flatnonzero(d["kind"][env, row]).tolist():
-            for name in duty_names(d["kind"][env, row, n]):
-                out.append((n, name, float(d["psi_ref"][env, row, n]), float(d["speed_ref"][env, row, n])))
-        return out
-
+        return self.shield_duties_of_env(env, executed)[agent]
 
 @kernel
 def apply_masks(mask, best, emergency, alive, actions, mover_actions, enforce, overridden, outside, flagged):
@@ -266,9 +257,7 @@ def _predict(x, y, heading, speed, rudder, rate, action, dyn, P, out_h, out_x, o
         if i > 0:  # the helm centred one rudder step per step
             d = max(d - step, 0.0) if d > 0 else min(d + step, 0.0)
         h, r = nomoto(h, r, d, dyn)
-        run = s * dyn[_DT]
-        x += run * math.sin(h * DEG)
-        y += run * math.cos(h * DEG)
+        x, y = advance(x, y, h, s, dyn[_DT])
         out_h[i], out_x[i], out_y[i] = h, x, y
     return s
 

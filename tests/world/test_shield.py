@@ -9,13 +9,14 @@ import pytest
 from marine_pz.core.config import EnvConfig
 from marine_pz.core.dynamics import dynamics_constants
 from marine_pz.eval import RandomController, judge_records, run_episodes, shield_summary
+from marine_pz.eval.protocol import SHIELDED_DUTIES
 from marine_pz.rules import judge_tracks
 from marine_pz.rules.duties import HOLD
 from marine_pz.rules.encounters import constants
 from marine_pz.world import World, load_scenario
 from marine_pz.world.shield import shield_constants, shield_masks
 
-SHIELDED = {"course_changed", "speed_changed", "turned_to_port"}
+SHIELDED = set(SHIELDED_DUTIES)
 EXACT = {"shield_course_margin": 0.0, "shield_speed_margin": 0.0}
 """No margins: the masks are then the judge's own bounds."""
 
